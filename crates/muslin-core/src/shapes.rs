@@ -1,0 +1,1 @@
+//! Procedural objects (filled in by a helper).
