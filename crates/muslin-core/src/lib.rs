@@ -3,8 +3,22 @@
 //! Pipeline (see ARCHITECTURE.md): model → state → forces → integrate →
 //! collide → report. Units are SI throughout: metres, kilograms, seconds.
 
+pub mod collision;
+pub mod fabric;
+pub mod forces;
 pub mod mesh;
+pub mod model;
+pub mod piece;
 pub mod shapes;
+pub mod sim;
+pub mod solver;
+pub mod state;
 
+pub use collision::grid::GridSpec;
+pub use fabric::{Fabric, Friction};
 pub use glam::{DQuat, DVec2, DVec3};
 pub use mesh::{Aabb, TriMesh};
+pub use model::{Model, ModelBuilder, ModelError};
+pub use piece::{Contour, Piece, Pins, Placement};
+pub use sim::{RunReport, SettleCriterion, Simulation};
+pub use state::State;

@@ -195,8 +195,7 @@ impl TriMesh {
         let mut cells: std::collections::HashMap<(i64, i64, i64), Vec<u32>> =
             std::collections::HashMap::new();
         // Process vertices in index order so the result does not depend on hashing.
-        for i in 0..n {
-            let p = self.positions[i];
+        for (i, &p) in self.positions.iter().enumerate() {
             let (kx, ky, kz) = key(p);
             let mut found = None;
             'search: for dx in -1..=1 {
@@ -243,12 +242,7 @@ mod tests {
 
     fn quad() -> TriMesh {
         TriMesh::new(
-            vec![
-                DVec3::ZERO,
-                DVec3::X,
-                DVec3::new(1.0, 1.0, 0.0),
-                DVec3::Y,
-            ],
+            vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y],
             vec![[0, 1, 2], [2, 3, 0]],
         )
     }

@@ -1,1 +1,25 @@
-//! File formats.
+//! muslin file formats.
+//!
+//! Solid objects (the surfaces cloth falls on) are read by [`read_solid`] from
+//! OBJ, STL, PLY or the method's plain face list into a
+//! [`muslin_core::TriMesh`] in metres, +Y up. Simulation outputs are written
+//! atomically by [`write_obj`], [`write_ply`] and [`write_atomic`]. See
+//! docs/formats.md.
+
+pub mod error;
+mod facelist;
+pub mod mesh_out;
+mod obj;
+mod ply;
+pub mod solid;
+mod stl;
+mod text;
+
+pub use error::{FormatError, Location};
+pub use mesh_out::{
+    write_atomic, write_atomic_bytes, write_obj, write_ply, write_ply_with, PlyEncoding,
+};
+pub use solid::{
+    read_solid, read_solid_bytes, ImportOptions, ImportReport, LengthUnit, SolidFormat, UpAxis,
+    DEFAULT_MAX_TRIANGLES, SOLID_EXTENSIONS,
+};

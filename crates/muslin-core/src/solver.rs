@@ -1,0 +1,296 @@
+//! The paper's time step (method.md): leapfrog integration, then the two
+//! collision stages — finding the particles that hit an object this step,
+//! and correcting their positions and velocities — with sliding and friction
+//! for the particles that rest on a face.
+//!
+//! Stages, each timed in [`StepReport::stages`]:
+//! 1. forces: `F(r(n), v(n))`, see [`crate::forces`];
+//! 2. integration: contacts first — a particle pressed on face q has the
+//!    force replaced by its projection on q's plane, less friction — then
+//!    `v(n+1) = v(n) + h M⁻¹ F`, `r(n+1) = r(n) + h v(n+1)`;
+//! 3. collision detection: sliding particles still over q are kept on q's
+//!    plane at the thickness and tested against q's neighbours only; every
+//!    other particle in an object's box tests its trajectory against the
+//!    faces of the grid cells it crosses;
+//! 4. correction: a hit particle moves to the face normal through the hit
+//!    point, at the thickness on the side it came from; its velocity is
+//!    recomputed from the corrected position and loses its inward part.
+
+use crate::collision::query::FaceHit;
+use crate::collision::{Contact, ObjectHit};
+use crate::fabric::Friction;
+use crate::forces::{compute_forces, ForceScratch};
+use crate::model::Model;
+use crate::state::{deterministic_sum, State};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Stage names, in pipeline order, as they appear in reports.
+pub const STAGES: [&str; 4] = ["forces", "integration", "collision_detection", "correction"];
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// Particles resting or sliding on a face after the step.
+    pub contacts: usize,
+    /// Particles whose position was corrected this step.
+    pub corrected: usize,
+    /// Largest particle speed after the step [m/s].
+    pub max_speed: f64,
+    /// Kinetic energy after the step [J].
+    pub kinetic_energy: f64,
+    /// Seconds spent in each of [`STAGES`].
+    pub stages: [f64; 4],
+    /// False when a force or position stopped being finite: the step was
+    /// undone (positions are those before it, velocities zero).
+    pub finite: bool,
+}
+
+/// Workspace of the solver: holds no state, can be freed at any time.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    forces: Vec<DVec3>,
+    force_scratch: ForceScratch,
+    hits: Vec<Option<ObjectHit>>,
+}
+
+const MIN_PAR: usize = 512;
+
+/// How many times a corrected trajectory is tested again (a particle pushed
+/// out of one face into a neighbour, in a concave corner).
+const MAX_CORRECTIONS: usize = 3;
+
+/// Advances `state` by one leapfrog step of `dt` [s].
+pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) -> StepReport {
+    let n = model.particle_count();
+    let mut report = StepReport {
+        finite: true,
+        ..Default::default()
+    };
+    scratch.forces.resize(n, DVec3::ZERO);
+    scratch.hits.resize(n, None);
+
+    let t0 = Instant::now();
+    compute_forces(
+        model,
+        &state.positions,
+        &state.velocities,
+        &mut scratch.force_scratch,
+        &mut scratch.forces,
+    );
+    let t1 = Instant::now();
+    report.stages[0] = (t1 - t0).as_secs_f64();
+
+    let thickness = model.fabric.thickness;
+    let friction = model.fabric.friction;
+    let forces = &scratch.forces;
+    let all_finite = state
+        .positions
+        .par_iter_mut()
+        .zip(state.positions_prev.par_iter_mut())
+        .zip(state.velocities.par_iter_mut())
+        .zip(state.contacts.par_iter_mut())
+        .zip(state.contact_forces.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_PAR)
+        .map(|(i, ((((x, x_prev), v), contact), normal_force))| {
+            *x_prev = *x;
+            let w = model.inverse_mass[i];
+            *normal_force = 0.0;
+            if w == 0.0 {
+                *v = DVec3::ZERO;
+                return true;
+            }
+            let f = forces[i];
+            let mut v_new = *v + f * (dt * w);
+            if let Some(c) = *contact {
+                let normal =
+                    model.objects[c.object as usize].faces[c.face as usize].normal * c.side;
+                let f_n = f.dot(normal);
+                if f_n < 0.0 {
+                    // Sliding (method.md): the force is replaced by its
+                    // projection on the face's plane; the particle keeps no
+                    // velocity into the face.
+                    let pressing = -f_n;
+                    *normal_force = pressing;
+                    let f_t = f - normal * f_n;
+                    let v_n = v.dot(normal).max(0.0);
+                    let v_t = *v - normal * v.dot(normal);
+                    v_new = match friction {
+                        // F_res = F_int − F_fr, |F_fr| = fraction × |F_int|.
+                        Friction::Paper { fraction } => {
+                            normal * v_n + v_t + f_t * ((1.0 - fraction) * dt * w)
+                        }
+                        // Coulomb, at velocity level so friction never
+                        // reverses the motion: stick while the tangential
+                        // velocity it would reach is within μ_s N h / m of
+                        // zero, else slow it by μ_k N h / m.
+                        Friction::Coulomb {
+                            static_coefficient,
+                            kinetic_coefficient,
+                        } => {
+                            let trial = v_t + f_t * (dt * w);
+                            let speed = trial.length();
+                            let v_t_new = if speed <= static_coefficient * pressing * dt * w {
+                                DVec3::ZERO
+                            } else {
+                                trial
+                                    * (1.0 - kinetic_coefficient * pressing * dt * w / speed)
+                                        .max(0.0)
+                            };
+                            normal * v_n + v_t_new
+                        }
+                    };
+                } else {
+                    *contact = None; // pulled off the face
+                }
+            }
+            *v = v_new;
+            *x += v_new * dt;
+            x.is_finite() && f.is_finite()
+        })
+        .reduce(|| true, |a, b| a && b);
+    let t2 = Instant::now();
+    report.stages[1] = (t2 - t1).as_secs_f64();
+    if !all_finite {
+        state.positions.copy_from_slice(&state.positions_prev);
+        state.velocities.fill(DVec3::ZERO);
+        report.finite = false;
+        return report;
+    }
+
+    // Detection: the hits of this step's trajectories.
+    let hits = &mut scratch.hits;
+    hits.par_iter_mut()
+        .zip(state.positions.par_iter_mut())
+        .zip(state.contacts.par_iter())
+        .enumerate()
+        .with_min_len(MIN_PAR)
+        .for_each(|(i, ((hit, x), contact))| {
+            *hit = None;
+            if model.inverse_mass[i] == 0.0 {
+                return;
+            }
+            let p0 = state.positions_prev[i];
+            if let Some(c) = *contact {
+                // Still over face q? Keep it on q's plane at the thickness.
+                let face = &model.objects[c.object as usize].faces[c.face as usize];
+                let d = face.plane_distance(*x) * c.side;
+                let on_plane = *x - face.normal * (d * c.side);
+                if d <= thickness * (1.0 + 1e-9) && face.contains_projection(on_plane) {
+                    *x = on_plane + face.normal * (c.side * thickness);
+                }
+            }
+            *hit = detect_all(model, i, p0, *x, thickness, *contact);
+        });
+    let t3 = Instant::now();
+    report.stages[2] = (t3 - t2).as_secs_f64();
+
+    // Correction, and re-detection of corrected trajectories.
+    let corrected = state
+        .positions
+        .par_iter_mut()
+        .zip(state.velocities.par_iter_mut())
+        .zip(state.contacts.par_iter_mut())
+        .zip(state.last_contacts.par_iter_mut())
+        .zip(state.contact_forces.par_iter_mut())
+        .zip(hits.par_iter())
+        .enumerate()
+        .with_min_len(MIN_PAR)
+        .map(|(i, (((((x, v), contact), last), normal_force), hit))| {
+            let Some(mut hit) = *hit else {
+                if let Some(c) = *contact {
+                    // No hit: a sliding particle that left q's plane is free.
+                    let face = &model.objects[c.object as usize].faces[c.face as usize];
+                    let d = face.plane_distance(*x) * c.side;
+                    if d > thickness * (1.0 + 1e-6) || !face.contains_projection(*x) {
+                        *contact = None;
+                    }
+                }
+                return 0usize;
+            };
+            let p0 = state.positions_prev[i];
+            let v_before = *v;
+            let mut resolved = false;
+            for _ in 0..MAX_CORRECTIONS {
+                let target = corrected_position(model, &hit);
+                *x = target;
+                *contact = Some(hit.contact);
+                match detect_all(model, i, p0, target, thickness, Some(hit.contact)) {
+                    Some(next)
+                        if !(next.contact == hit.contact
+                            && (corrected_position(model, &next) - target).length() <= 1e-12) =>
+                    {
+                        hit = next;
+                    }
+                    _ => {
+                        resolved = true;
+                        break;
+                    }
+                }
+            }
+            if !resolved {
+                // Still colliding after the corrections: stay where the step
+                // started, which was outside every object.
+                *x = p0;
+            }
+            // Velocity from the corrected position (leapfrog), without its
+            // part into the face.
+            let normal = hit.hit.direction;
+            let mut v_new = (*x - p0) / dt;
+            let v_n = v_new.dot(normal);
+            if v_n < 0.0 {
+                v_new -= normal * v_n;
+            }
+            *normal_force += model.mass[i] * (v_new - v_before).dot(normal).max(0.0) / dt;
+            *v = v_new;
+            *last = *contact;
+            1usize
+        })
+        .sum::<usize>();
+    let t4 = Instant::now();
+    report.stages[3] = (t4 - t3).as_secs_f64();
+
+    report.corrected = corrected;
+    report.contacts = state.contacts.iter().filter(|c| c.is_some()).count();
+    let v = &state.velocities;
+    report.max_speed = v
+        .par_iter()
+        .map(|v| v.length_squared())
+        .reduce(|| 0.0, f64::max)
+        .sqrt();
+    report.kinetic_energy = deterministic_sum(n, |i| 0.5 * model.mass[i] * v[i].length_squared());
+    state.time += dt;
+    state.step += 1;
+    report
+}
+
+/// The paper's correction: on the face normal through the hit point, at
+/// distance `thickness` from it, on the side the particle came from.
+fn corrected_position(model: &Model, hit: &ObjectHit) -> DVec3 {
+    let FaceHit {
+        point, direction, ..
+    } = hit.hit;
+    point + direction * model.fabric.thickness
+}
+
+/// The earliest hit of trajectory `p0 → p1` over all objects.
+fn detect_all(
+    model: &Model,
+    _particle: usize,
+    p0: DVec3,
+    p1: DVec3,
+    thickness: f64,
+    hint: Option<Contact>,
+) -> Option<ObjectHit> {
+    let mut best: Option<ObjectHit> = None;
+    for (k, object) in model.objects.iter().enumerate() {
+        if let Some(h) = object.detect(k as u32, p0, p1, thickness, hint) {
+            if best.is_none_or(|b| h.hit.t < b.hit.t) {
+                best = Some(h);
+            }
+        }
+    }
+    best
+}

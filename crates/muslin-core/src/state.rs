@@ -1,0 +1,74 @@
+//! What changes each step: positions, velocities, contacts.
+
+use crate::collision::Contact;
+use crate::model::Model;
+use glam::DVec3;
+
+/// The simulation state, structure of arrays, one entry per particle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Positions [m], shape (particle_count,).
+    pub positions: Vec<DVec3>,
+    /// Positions at the start of the last step [m]: the trajectory segment
+    /// `positions_prev → positions` is what collision detection tests.
+    pub positions_prev: Vec<DVec3>,
+    /// Velocities [m/s].
+    pub velocities: Vec<DVec3>,
+    /// The face each particle rests or slides on, if any.
+    pub contacts: Vec<Option<Contact>>,
+    /// The last face each particle touched (kept after it leaves), for the
+    /// penetration count of open objects.
+    pub last_contacts: Vec<Option<Contact>>,
+    /// Normal contact force on each particle in the last step [N].
+    pub contact_forces: Vec<f64>,
+    /// Simulated time [s].
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+}
+
+impl State {
+    pub fn new(model: &Model) -> State {
+        let n = model.particle_count();
+        State {
+            positions: model.initial_positions.clone(),
+            positions_prev: model.initial_positions.clone(),
+            velocities: vec![DVec3::ZERO; n],
+            contacts: vec![None; n],
+            last_contacts: vec![None; n],
+            contact_forces: vec![0.0; n],
+            time: 0.0,
+            step: 0,
+        }
+    }
+
+    /// FNV-1a hash of the bits of positions and velocities: equal hashes,
+    /// equal states (for the determinism tests).
+    pub fn hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: f64| {
+            for b in x.to_bits().to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        };
+        for (p, v) in self.positions.iter().zip(&self.velocities) {
+            for x in [p.x, p.y, p.z, v.x, v.y, v.z] {
+                eat(x);
+            }
+        }
+        h
+    }
+}
+
+/// Sums `f(i)` over `0..n` in fixed chunks, in order: the same bits whatever
+/// the thread count (a plain parallel sum would depend on the split).
+pub fn deterministic_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    use rayon::prelude::*;
+    const CHUNK: usize = 4096;
+    let partial: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect();
+    partial.iter().sum()
+}
