@@ -66,18 +66,20 @@ pub struct Fabric {
 }
 
 impl Default for Fabric {
-    /// A light cotton-like fabric softened so the paper's explicit leapfrog
-    /// runs at 1–2 ms steps at 1–3 cm spacing (real wovens are 10× stiffer
-    /// in tension; the implicit solver takes those).
+    /// A light, soft knit-like fabric (150 g/m², 2 mm) whose stiffness lets
+    /// the paper's explicit leapfrog run at 1/600 s steps at 3 cm spacing
+    /// (the peers' scene). Leapfrog's stable step scales with
+    /// `spacing × √(density / stiffness)`: real wovens (hundreds of N/m)
+    /// need much smaller steps or the implicit solver.
     fn default() -> Fabric {
         Fabric {
             density: 0.15,
             thickness: 0.002,
-            stretch_warp: 60.0,
-            stretch_weft: 60.0,
-            shear: 10.0,
+            stretch_warp: 20.0,
+            stretch_weft: 20.0,
+            shear: 5.0,
             bending: 2.0e-6,
-            stretch_damping: 0.02,
+            stretch_damping: 0.0005,
             damping: 0.1,
             drag: 1.0,
             friction: Friction::coulomb(0.5),

@@ -1,7 +1,7 @@
 //! Forces on every particle (method.md, "Fabric model"):
 //! `F = m g − C r' + Σ F_kl + F_air`, with the internal interactions of
 //! [`crate::model::Membrane`] (stretch, shear, their damping) and
-//! [`crate::model::Bend`] (bending).
+//! [`crate::model::Bending`] (bending).
 //!
 //! Elements write their corner forces into a buffer in parallel; each
 //! particle then sums its own slots in a fixed order. No atomics, no
@@ -18,6 +18,8 @@ pub struct ForceScratch {
     element: Vec<DVec3>,
     /// Area-weighted normals of the cloth triangles (|n| = 2 × area) [m²].
     triangle_normals: Vec<DVec3>,
+    /// Curvature vector of each bending stencil.
+    curvature: Vec<DVec3>,
 }
 
 /// Parallel loops below this many items run on one thread.
@@ -33,11 +35,9 @@ pub fn compute_forces(
 ) {
     let fabric = &model.fabric;
     let nm = model.membranes.len();
-    scratch
-        .element
-        .resize(3 * nm + 4 * model.bends.len(), DVec3::ZERO);
+    scratch.element.resize(3 * nm, DVec3::ZERO);
     scratch.triangle_normals.resize(nm, DVec3::ZERO);
-    let (membrane_out, bend_out) = scratch.element.split_at_mut(3 * nm);
+    let membrane_out = &mut scratch.element[..];
     let (k_u, k_v, k_s, damp) = (
         fabric.stretch_warp,
         fabric.stretch_weft,
@@ -82,23 +82,18 @@ pub fn compute_forces(
             out[1] = f1;
             out[2] = f2;
         });
-    bend_out
-        .par_chunks_mut(4)
-        .zip(model.bends.par_iter())
+    // Bending: E_k = ½|d_k|², d_k = Σ_j w_j x_j  ⇒  f_j = −w_j d_k (gathered below).
+    let bending = &model.bending;
+    scratch.curvature.resize(bending.len(), DVec3::ZERO);
+    scratch
+        .curvature
+        .par_iter_mut()
+        .enumerate()
         .with_min_len(MIN_PAR)
-        .for_each(|(out, b)| {
-            // E = ½|d|², d = Σ w_i x_i  ⇒  f_i = −w_i d.
-            let d = b
-                .vertices
-                .iter()
-                .zip(b.weights)
-                .fold(DVec3::ZERO, |acc, (&v, w)| acc + positions[v as usize] * w);
-            for (o, w) in out.iter_mut().zip(b.weights) {
-                *o = -d * w;
-            }
-        });
+        .for_each(|(k, d)| *d = bending.curvature_vector(k, positions));
     let element = &scratch.element;
     let normals = &scratch.triangle_normals;
+    let curvature = &scratch.curvature;
     let gravity = model.gravity;
     let damping = fabric.damping;
     let drag = 0.5 * AIR_DENSITY * fabric.drag;
@@ -113,9 +108,12 @@ pub fn compute_forces(
             let mut sum = DVec3::ZERO;
             let mut normal = DVec3::ZERO;
             for &s in slots {
-                sum += element[s as usize];
                 if s < membrane_slots {
+                    sum += element[s as usize];
                     normal += normals[(s / 3) as usize];
+                } else {
+                    let e = (s - membrane_slots) as usize;
+                    sum -= curvature[bending.stencil_of[e] as usize] * bending.weights[e];
                 }
             }
             let m = model.mass[i];

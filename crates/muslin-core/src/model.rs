@@ -28,18 +28,51 @@ pub struct Membrane {
     pub area: f64,
 }
 
-/// A bending element on an interior edge: the quadratic bending energy of
-/// Bergou et al. 2006 ("A quadratic bending model for inextensible
-/// surfaces"), `E = ½ |Σ_i w_i x_i|²`, where the weights are the cotangent
-/// stencil `K = (cot α1A + cot α1B, cot α0A + cot α0B, −cot α0A − cot α1A,
-/// −cot α0B − cot α1B)` scaled by `√(B · 3 / (A_A + A_B))`. `Σ w_i x_i`
-/// vanishes for any flat state, and E approaches `½ B ∫ κ² dA`.
-#[derive(Clone, Copy, Debug)]
-pub struct Bend {
-    /// Edge vertices 0, 1, then the opposite vertices of its two triangles.
-    pub vertices: [u32; 4],
-    /// Weights [√(N·m)/m].
-    pub weights: [f64; 4],
+/// The bending elements: one per interior particle, the squared discrete
+/// mean-curvature normal `E_v = ½ B |Σ_j L_vj x_j|² / A_v` with the cotangent
+/// Laplacian `L` (weights ½(cot α + cot β) per edge; Wardetzky et al. 2007,
+/// "Discrete quadratic curvature energies"), which approaches
+/// `½ B ∫ (κ1 + κ2)² dA` and so `½ B κ²` for a cylindrical bend of
+/// curvature κ, along the warp, the weft or the bias alike (tests/elements.rs).
+/// Its Hessian is constant: a flat rest state costs nothing, and the implicit
+/// solver gets an exact Jacobian. Stored as stencils of (particle, weight)
+/// with the weights already scaled by `√(B / A_v)`.
+#[derive(Clone, Debug, Default)]
+pub struct Bending {
+    /// `starts[k]..starts[k + 1]` indexes `vertices` and `weights` for stencil k.
+    pub starts: Vec<u32>,
+    pub vertices: Vec<u32>,
+    /// [√(N·m)/m]
+    pub weights: Vec<f64>,
+    /// The stencil of each entry (for the force gather).
+    pub stencil_of: Vec<u32>,
+}
+
+impl Bending {
+    pub fn len(&self) -> usize {
+        self.starts.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// `Σ w_j x_j` of stencil `k` [√(N·m)].
+    #[inline]
+    pub fn curvature_vector(&self, k: usize, positions: &[DVec3]) -> DVec3 {
+        let (a, b) = (self.starts[k] as usize, self.starts[k + 1] as usize);
+        self.vertices[a..b]
+            .iter()
+            .zip(&self.weights[a..b])
+            .fold(DVec3::ZERO, |acc, (&v, &w)| acc + positions[v as usize] * w)
+    }
+
+    /// Bending energy of a configuration [J].
+    pub fn energy(&self, positions: &[DVec3]) -> f64 {
+        (0..self.len())
+            .map(|k| 0.5 * self.curvature_vector(k, positions).length_squared())
+            .sum()
+    }
 }
 
 /// Where a piece's particles and triangles sit in the model arrays.
@@ -70,12 +103,13 @@ pub struct Model {
     pub triangles: Vec<[u32; 3]>,
     pub pieces: Vec<PieceRange>,
     pub membranes: Vec<Membrane>,
-    pub bends: Vec<Bend>,
+    pub bending: Bending,
     /// Rest lengths of the triangle edges [m] with their vertices, for the
     /// strain report.
     pub edges: Vec<([u32; 2], f64)>,
     /// Per particle, the element force slots it sums (compressed rows):
-    /// slots `< 3 × membranes` are membrane corners (slot / 3 = triangle).
+    /// slots `< 3 × membranes` are membrane corners (slot / 3 = triangle),
+    /// the others bending stencil entries (slot − 3 × membranes).
     pub(crate) gather_starts: Vec<u32>,
     pub(crate) gather_slots: Vec<u32>,
     pub objects: Vec<CollisionObject>,
@@ -95,11 +129,47 @@ impl Model {
         self.objects.iter().map(|o| o.faces.len()).sum()
     }
 
-    /// The largest stable leapfrog step [s] estimated from the stiffest
-    /// particle: `h < 2 √(m / k)` with k the particle's summed stretch
-    /// stiffness (method.md's explicit scheme; the implicit solver lifts it).
+    /// Elastic energy of the stretch and shear elements [J] (their
+    /// dashpots aside).
+    pub fn membrane_energy(&self, positions: &[DVec3]) -> f64 {
+        let f = &self.fabric;
+        self.membranes
+            .iter()
+            .map(|m| {
+                let [i0, i1, i2] = m.vertices.map(|i| positions[i as usize]);
+                let (e1, e2) = (i1 - i0, i2 - i0);
+                let [b00, b01, b10, b11] = m.rest_inverse;
+                let wu = e1 * b00 + e2 * b10;
+                let wv = e1 * b01 + e2 * b11;
+                let (cu, cv, cs) = (wu.length() - 1.0, wv.length() - 1.0, wu.dot(wv));
+                0.5 * m.area
+                    * (f.stretch_warp * cu * cu + f.stretch_weft * cv * cv + f.shear * cs * cs)
+            })
+            .sum()
+    }
+
+    /// Potential energy [J]: elastic (stretch, shear, bending) plus
+    /// gravitational, relative to y = 0.
+    pub fn potential_energy(&self, positions: &[DVec3]) -> f64 {
+        let gravity: f64 = positions
+            .iter()
+            .zip(&self.mass)
+            .map(|(p, m)| -m * self.gravity.dot(*p))
+            .sum();
+        gravity + self.membrane_energy(positions) + self.bending.energy(positions)
+    }
+
+    /// The largest stable leapfrog step [s], estimated for the lightest
+    /// particle: symplectic Euler on `m x'' = −k x − c x'` is stable while
+    /// `(h ω)² + 2 h γ < 4` with `ω² = k/m`, `γ = c/m`, so
+    /// `h < (√(γ² + 4ω²) − γ) / ω²`. k and c are the particle's summed
+    /// stretch stiffness and dashpots, taken as 4 × the per-unit values
+    /// (a particle has about four stretch neighbours). Conservative: the
+    /// peers' scene runs at 1.7 × this.
     pub fn stable_step_estimate(&self) -> f64 {
-        let k = self.fabric.stretch_warp.max(self.fabric.stretch_weft) * 4.0;
+        let f = &self.fabric;
+        let k = 4.0 * f.stretch_warp.max(f.stretch_weft).max(f.shear);
+        let c = 4.0 * f.stretch_damping;
         let m = self
             .mass
             .iter()
@@ -107,7 +177,8 @@ impl Model {
             .filter(|(_, &w)| w > 0.0)
             .map(|(&m, _)| m)
             .fold(f64::INFINITY, f64::min);
-        2.0 * (m / k).sqrt()
+        let (omega2, gamma) = (k / m, c / m + f.damping);
+        ((gamma * gamma + 4.0 * omega2).sqrt() - gamma) / omega2
     }
 }
 
@@ -182,7 +253,7 @@ impl ModelBuilder {
             triangles: Vec::new(),
             pieces: Vec::new(),
             membranes: Vec::new(),
-            bends: Vec::new(),
+            bending: Bending::default(),
             edges: Vec::new(),
             gather_starts: Vec::new(),
             gather_slots: Vec::new(),
@@ -240,7 +311,13 @@ impl ModelBuilder {
                     model.inverse_mass[base as usize + nearest] = 0.0;
                 }
             }
-            add_bends_and_edges(&mut model, &mesh.triangles, &mesh.rest, base);
+            add_bending_and_edges(
+                &mut model,
+                &mesh.triangles,
+                &mesh.rest,
+                &mesh.boundary,
+                base,
+            );
             model.pieces.push(PieceRange {
                 name: piece.name.clone(),
                 particles: base as usize..model.rest.len(),
@@ -273,49 +350,82 @@ fn cot(a: DVec2, b: DVec2) -> f64 {
     a.dot(b) / a.perp_dot(b).abs().max(1e-300)
 }
 
-/// Bending elements on the interior edges of one piece, and the edge list.
-fn add_bends_and_edges(model: &mut Model, triangles: &[[u32; 3]], rest: &[DVec2], base: u32) {
-    let bending = model.fabric.bending;
-    // (edge min, edge max) -> (triangle, opposite vertex)
-    let mut half: Vec<((u32, u32), u32, u32)> = Vec::with_capacity(triangles.len() * 3);
-    for (t, tri) in triangles.iter().enumerate() {
+/// Bending stencils on the interior particles of one piece, and its edges.
+fn add_bending_and_edges(
+    model: &mut Model,
+    triangles: &[[u32; 3]],
+    rest: &[DVec2],
+    boundary: &[u32],
+    base: u32,
+) {
+    let n = rest.len();
+    // Cotangent weights per vertex pair, and the area around each vertex.
+    let mut pairs: Vec<(u32, u32, f64)> = Vec::with_capacity(triangles.len() * 3);
+    let mut vertex_area = vec![0.0; n];
+    for t in triangles {
+        let p = t.map(|i| rest[i as usize]);
+        let area = 0.5 * (p[1] - p[0]).perp_dot(p[2] - p[0]).abs();
         for k in 0..3 {
-            let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
-            half.push(((a.min(b), a.max(b)), t as u32, c));
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let (pa, pb, pc) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+            // The angle at c faces edge ab.
+            let w = 0.5 * cot(pa - pc, pb - pc);
+            pairs.push((a.min(b), a.max(b), w));
+            vertex_area[a as usize] += area / 3.0;
         }
     }
-    half.sort_unstable();
-    let tri_area = |t: u32| {
-        let [a, b, c] = triangles[t as usize].map(|i| rest[i as usize]);
-        0.5 * (b - a).perp_dot(c - a).abs()
-    };
+    pairs.sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)));
+    let mut neighbours: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
     let mut i = 0;
-    while i < half.len() {
-        let ((v0, v1), ta, x2) = half[i];
-        let (p0, p1) = (rest[v0 as usize], rest[v1 as usize]);
-        model
-            .edges
-            .push(([v0 + base, v1 + base], (p1 - p0).length()));
-        if i + 1 < half.len() && half[i + 1].0 == (v0, v1) {
-            let (_, tb, x3) = half[i + 1];
-            let (p2, p3) = (rest[x2 as usize], rest[x3 as usize]);
-            // Angles at the edge's ends in triangle A (x0 x1 x2) and B (x0 x1 x3).
-            let c0a = cot(p1 - p0, p2 - p0);
-            let c1a = cot(p0 - p1, p2 - p1);
-            let c0b = cot(p1 - p0, p3 - p0);
-            let c1b = cot(p0 - p1, p3 - p1);
-            let k = [c1a + c1b, c0a + c0b, -c0a - c1a, -c0b - c1b];
-            let scale = (bending * 3.0 / (tri_area(ta) + tri_area(tb))).sqrt();
-            if bending > 0.0 {
-                model.bends.push(Bend {
-                    vertices: [v0 + base, v1 + base, x2 + base, x3 + base],
-                    weights: k.map(|w| w * scale),
-                });
-            }
-            i += 2;
-        } else {
-            i += 1;
+    while i < pairs.len() {
+        let (a, b) = (pairs[i].0, pairs[i].1);
+        let mut w = 0.0;
+        let mut j = i;
+        while j < pairs.len() && (pairs[j].0, pairs[j].1) == (a, b) {
+            w += pairs[j].2;
+            j += 1;
         }
+        model.edges.push((
+            [a + base, b + base],
+            (rest[b as usize] - rest[a as usize]).length(),
+        ));
+        neighbours[a as usize].push((b, w));
+        neighbours[b as usize].push((a, w));
+        i = j;
+    }
+    let bending = model.fabric.bending;
+    if bending <= 0.0 {
+        return;
+    }
+    let mut on_boundary = vec![false; n];
+    for &b in boundary {
+        on_boundary[b as usize] = true;
+    }
+    let out = &mut model.bending;
+    if out.starts.is_empty() {
+        out.starts.push(0);
+    }
+    for v in 0..n {
+        // A free edge carries no bending moment: boundary particles have no
+        // stencil of their own (they still appear in their neighbours').
+        if on_boundary[v] || vertex_area[v] <= 0.0 {
+            continue;
+        }
+        let scale = (bending / vertex_area[v]).sqrt();
+        let k = out.len() as u32;
+        let mut centre = 0.0;
+        for &(j, w) in &neighbours[v] {
+            if w != 0.0 {
+                out.vertices.push(j + base);
+                out.weights.push(w * scale);
+                out.stencil_of.push(k);
+                centre -= w;
+            }
+        }
+        out.vertices.push(v as u32 + base);
+        out.weights.push(centre * scale);
+        out.stencil_of.push(k);
+        out.starts.push(out.vertices.len() as u32);
     }
 }
 
@@ -330,10 +440,8 @@ fn build_gather(model: &mut Model) {
         }
     }
     let offset = 3 * model.membranes.len();
-    for (b, e) in model.bends.iter().enumerate() {
-        for (k, &v) in e.vertices.iter().enumerate() {
-            per[v as usize].push((offset + 4 * b + k) as u32);
-        }
+    for (e, &v) in model.bending.vertices.iter().enumerate() {
+        per[v as usize].push((offset + e) as u32);
     }
     model.gather_starts = Vec::with_capacity(n + 1);
     model.gather_starts.push(0);

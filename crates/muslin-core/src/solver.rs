@@ -213,14 +213,16 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
             let p0 = state.positions_prev[i];
             let v_before = *v;
             let mut resolved = false;
+            let end = *x;
             for _ in 0..MAX_CORRECTIONS {
-                let target = corrected_position(model, &hit);
+                let target = corrected_position(model, &hit, end);
                 *x = target;
                 *contact = Some(hit.contact);
                 match detect_all(model, i, p0, target, thickness, Some(hit.contact)) {
                     Some(next)
                         if !(next.contact == hit.contact
-                            && (corrected_position(model, &next) - target).length() <= 1e-12) =>
+                            && (corrected_position(model, &next, end) - target).length()
+                                <= 1e-12) =>
                     {
                         hit = next;
                     }
@@ -266,13 +268,32 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
     report
 }
 
-/// The paper's correction: on the face normal through the hit point, at
-/// distance `thickness` from it, on the side the particle came from.
-fn corrected_position(model: &Model, hit: &ObjectHit) -> DVec3 {
+/// The correction (method.md): onto the face normal, at distance `thickness`
+/// on the side the particle came from. The paper takes the normal through
+/// the trajectory's intersection point; we take it through the end point's
+/// projection when that lies over the face (ours), so a particle that
+/// touches down while moving along the face keeps its tangential motion —
+/// with the paper's point, a particle re-entering contact from the
+/// thickness layer (t ≈ 0) would stop dead, an artificial stickiness seen as
+/// cloth sliding 14 % slow across face edges. Friction then acts through
+/// the contact, in the next step.
+fn corrected_position(model: &Model, hit: &ObjectHit, end: DVec3) -> DVec3 {
+    let th = model.fabric.thickness;
     let FaceHit {
-        point, direction, ..
+        point,
+        direction,
+        side,
+        ..
     } = hit.hit;
-    point + direction * model.fabric.thickness
+    let face = &model.objects[hit.contact.object as usize].faces[hit.contact.face as usize];
+    let normal = face.normal * side;
+    if (direction - normal).length_squared() < 1e-12 {
+        let projected = end - face.normal * face.plane_distance(end);
+        if face.contains_projection(projected) {
+            return projected + normal * th;
+        }
+    }
+    point + direction * th
 }
 
 /// The earliest hit of trajectory `p0 → p1` over all objects.

@@ -9,6 +9,8 @@
 pub mod error;
 mod facelist;
 pub mod mesh_out;
+pub mod scene;
+pub mod scenes;
 mod obj;
 mod ply;
 pub mod solid;
@@ -16,6 +18,7 @@ mod stl;
 mod text;
 
 pub use error::{FormatError, Location};
+pub use scene::{parse_scene, read_scene};
 pub use mesh_out::{
     write_atomic, write_atomic_bytes, write_obj, write_ply, write_ply_with, PlyEncoding,
 };

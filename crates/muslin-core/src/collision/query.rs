@@ -154,7 +154,9 @@ pub fn ccd_segment_face(
         -1.0
     };
     let (s0, s1) = (side * d0, side * d1);
-    if s1 >= thickness {
+    // A particle held at the thickness (sliding, or corrected last step) ends
+    // there up to rounding: that is contact, not a new hit.
+    if s1 >= thickness * (1.0 - 1e-9) {
         return None;
     }
     let lerp = |t: f64| p0 + (p1 - p0) * t;

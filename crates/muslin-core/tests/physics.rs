@@ -1,0 +1,290 @@
+//! Physical checks of the engine: each can fail, each says what it expects.
+
+use muslin_core::shapes;
+use muslin_core::{
+    Contour, DQuat, DVec3, Fabric, Friction, ModelBuilder, Piece, Placement, Simulation, TriMesh,
+};
+
+fn square(size: f64, spacing: f64, center: DVec3) -> Piece {
+    let mut p = Piece::new("cloth", Contour::rectangle(size, size), spacing);
+    p.placement = Placement::horizontal(center + DVec3::new(-0.5 * size, 0.0, 0.5 * size));
+    p
+}
+
+fn nearest_distance(sim: &Simulation, p: DVec3) -> f64 {
+    sim.model
+        .objects
+        .iter()
+        .filter_map(|o| o.distance_within(p, 0.1))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Drops a 0.8 m cloth on `object` and returns the simulation after
+/// `seconds` of simulated time, at the model's stable leapfrog step.
+fn drop_on(object: TriMesh, fabric: Fabric, seconds: f64) -> Simulation {
+    let top = object.bounds().max.y;
+    let model = ModelBuilder::new(fabric)
+        .piece(square(0.8, 0.025, DVec3::new(0.0, top + 0.05, 0.0)))
+        .object("object", object)
+        .build()
+        .unwrap();
+    let dt = model.stable_step_estimate();
+    let mut sim = Simulation::new(model, dt);
+    sim.run((seconds / dt).ceil() as u64, |_| {});
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    sim
+}
+
+fn assert_rests_at_thickness(sim: &Simulation) {
+    let th = sim.model.fabric.thickness;
+    assert_eq!(sim.penetrations(), 0, "no particle may be inside the solid");
+    let touching: Vec<f64> = sim
+        .state
+        .positions
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| sim.state.contacts[*i].is_some())
+        .map(|(_, &p)| nearest_distance(sim, p))
+        .collect();
+    assert!(
+        touching.len() > 50,
+        "the cloth should rest on the object, {} contacts",
+        touching.len()
+    );
+    for d in &touching {
+        assert!(
+            (d - th).abs() < 0.05 * th,
+            "a resting particle is {d} m from the surface, expected the thickness {th} m"
+        );
+    }
+    let closest = sim
+        .state
+        .positions
+        .iter()
+        .map(|&p| nearest_distance(sim, p))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        closest >= 0.99 * th,
+        "closest particle {closest} m, thickness {th} m"
+    );
+}
+
+#[test]
+fn cloth_dropped_on_a_sphere_rests_on_it_at_the_thickness() {
+    let fabric = Fabric {
+        thickness: 0.005,
+        ..Fabric::default()
+    };
+    let sim = drop_on(shapes::uv_sphere(0.25, 48, 33), fabric, 1.5);
+    assert_rests_at_thickness(&sim);
+    // The cloth hangs around the sphere: below its equator.
+    let lowest = sim
+        .state
+        .positions
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest < -0.05,
+        "the cloth should drape below the equator, lowest y {lowest}"
+    );
+}
+
+#[test]
+fn cloth_dropped_on_a_box_rests_on_its_top_and_folds_over_the_sharp_edges() {
+    let fabric = Fabric {
+        thickness: 0.004,
+        ..Fabric::default()
+    };
+    let sim = drop_on(
+        shapes::box_mesh(DVec3::new(0.4, 0.3, 0.4), DVec3::ZERO),
+        fabric,
+        1.5,
+    );
+    assert_rests_at_thickness(&sim);
+    let on_top = sim
+        .state
+        .positions
+        .iter()
+        .filter(|p| p.x.abs() < 0.18 && p.z.abs() < 0.18)
+        .all(|p| (p.y - 0.154).abs() < 0.002);
+    assert!(on_top, "particles over the top face rest 4 mm above it");
+}
+
+/// A small patch resting on a plane tilted by `degrees` about z; returns how
+/// far it moved down the slope [m] in `seconds`, and the theory's distance
+/// for a block with the same friction.
+fn slide(degrees: f64, friction: Friction, seconds: f64) -> (f64, f64) {
+    let tilt = DQuat::from_rotation_z(degrees.to_radians());
+    let mut plane = shapes::plane(4.0, 4.0, DVec3::ZERO, DVec3::Y);
+    plane.transform(1.0, tilt, DVec3::ZERO);
+    let fabric = Fabric {
+        thickness: 0.003,
+        friction,
+        damping: 0.0,
+        drag: 0.0,
+        ..Fabric::default()
+    };
+    let mut piece = Piece::new("patch", Contour::rectangle(0.1, 0.1), 0.02);
+    // Lying on the slope at the thickness, at rest.
+    piece.placement = Placement {
+        position: tilt * DVec3::new(-0.05, 0.003, 0.05),
+        rotation: tilt * DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
+    };
+    let model = ModelBuilder::new(fabric)
+        .piece(piece)
+        .object("slope", plane)
+        .build()
+        .unwrap();
+    let dt = 1.0 / 1000.0;
+    let mut sim = Simulation::new(model, dt);
+    let start = sim.state.positions.clone();
+    sim.run((seconds / dt) as u64, |_| {});
+    let down = tilt * DVec3::NEG_X; // down the slope
+    let moved = sim
+        .state
+        .positions
+        .iter()
+        .zip(&start)
+        .map(|(p, q)| (*p - *q).dot(down))
+        .sum::<f64>()
+        / start.len() as f64;
+    let (s, c) = degrees.to_radians().sin_cos();
+    let g = 9.80665;
+    let a = match friction {
+        Friction::Coulomb {
+            kinetic_coefficient,
+            static_coefficient,
+        } => {
+            if s <= static_coefficient * c {
+                0.0
+            } else {
+                g * (s - kinetic_coefficient * c)
+            }
+        }
+        Friction::Paper { fraction } => g * s * (1.0 - fraction),
+    };
+    (moved, 0.5 * a * seconds * seconds)
+}
+
+#[test]
+fn coulomb_static_friction_holds_below_the_friction_angle() {
+    // tan 20° = 0.36 < μ = 0.5: it stays.
+    let (moved, _) = slide(20.0, Friction::coulomb(0.5), 0.5);
+    assert!(
+        moved.abs() < 1e-4,
+        "moved {moved} m on a 20° slope with μ = 0.5"
+    );
+}
+
+#[test]
+fn coulomb_friction_slides_above_the_friction_angle_at_the_kinetic_rate() {
+    // tan 35° = 0.70 > μ = 0.5: it slides with a = g (sin θ − μ cos θ).
+    let (moved, expected) = slide(35.0, Friction::coulomb(0.5), 0.5);
+    assert!(expected > 0.1);
+    assert!(
+        (moved - expected).abs() < 0.05 * expected,
+        "moved {moved} m, expected {expected} m"
+    );
+}
+
+#[test]
+fn frictionless_contact_slides_at_g_sin_theta() {
+    let (moved, expected) = slide(20.0, Friction::coulomb(0.0), 0.5);
+    assert!(
+        (moved - expected).abs() < 0.05 * expected,
+        "moved {moved} m, expected {expected} m"
+    );
+}
+
+#[test]
+fn paper_friction_removes_its_fraction_of_the_sliding_force() {
+    let (moved, expected) = slide(20.0, Friction::Paper { fraction: 0.4 }, 0.5);
+    assert!(
+        (moved - expected).abs() < 0.05 * expected,
+        "moved {moved} m, expected {expected} m"
+    );
+}
+
+/// Shoots a small patch at `speed` [m/s] straight down at `target` on `object`.
+fn shoot(object: TriMesh, target: DVec3, speed: f64) -> Simulation {
+    let fabric = Fabric {
+        thickness: 0.002,
+        ..Fabric::default()
+    };
+    let mut piece = Piece::new("bullet", Contour::rectangle(0.02, 0.02), 0.01);
+    piece.placement = Placement::horizontal(target + DVec3::new(-0.01, 0.05, 0.01));
+    let model = ModelBuilder::new(fabric)
+        .piece(piece)
+        .object("target", object)
+        .build()
+        .unwrap();
+    let mut sim = Simulation::new(model, 1.0 / 600.0);
+    sim.state.velocities.fill(DVec3::new(0.0, -speed, 0.0));
+    sim.run(60, |_| {});
+    sim
+}
+
+#[test]
+fn fast_particle_does_not_tunnel_through_a_thin_open_plane() {
+    // 60 m/s moves 10 cm a step: 50 thicknesses. Aimed at the shared
+    // diagonal of the plane's two triangles.
+    let plane = shapes::plane(1.0, 1.0, DVec3::ZERO, DVec3::Y);
+    let sim = shoot(plane, DVec3::ZERO, 60.0);
+    for p in &sim.state.positions {
+        assert!(p.y > 0.0, "particle at y = {} went through the plane", p.y);
+    }
+}
+
+#[test]
+fn fast_particle_does_not_tunnel_at_a_sharp_box_corner() {
+    let cube = shapes::box_mesh(DVec3::splat(0.2), DVec3::ZERO);
+    let sim = shoot(cube, DVec3::new(0.1, 0.1, 0.1), 60.0);
+    assert_eq!(sim.penetrations(), 0);
+    for p in &sim.state.positions {
+        let inside = p.abs().max_element() < 0.1;
+        assert!(!inside, "particle {p} is inside the cube");
+    }
+}
+
+#[test]
+fn energy_does_not_grow_without_input() {
+    // No damping, no drag, no friction: the total energy of a cloth falling
+    // onto a sphere may only be lost (in collisions), never gained.
+    let fabric = Fabric {
+        damping: 0.0,
+        drag: 0.0,
+        stretch_damping: 0.0,
+        friction: Friction::coulomb(0.0),
+        ..Fabric::default()
+    };
+    let sphere = shapes::uv_sphere(0.25, 48, 33);
+    let model = ModelBuilder::new(fabric)
+        .piece(square(0.6, 0.03, DVec3::new(0.0, 0.3, 0.0)))
+        .object("sphere", sphere)
+        .build()
+        .unwrap();
+    let mut sim = Simulation::new(model, 1.0 / 600.0);
+    let energy = |sim: &Simulation| {
+        let kinetic: f64 = sim
+            .state
+            .velocities
+            .iter()
+            .zip(&sim.model.mass)
+            .map(|(v, m)| 0.5 * m * v.length_squared())
+            .sum();
+        kinetic + sim.model.potential_energy(&sim.state.positions)
+    };
+    let e0 = energy(&sim);
+    let scale = sim.model.total_mass() * 9.81 * 0.3; // energy of the whole fall
+    let mut highest = e0;
+    for _ in 0..30 {
+        sim.run(20, |_| {});
+        highest = highest.max(energy(&sim));
+    }
+    assert!(sim.blow_up.is_none());
+    assert!(
+        highest - e0 < 0.01 * scale,
+        "energy rose from {e0} J to {highest} J (fall energy {scale} J)"
+    );
+}
