@@ -374,7 +374,7 @@ fn add_bending_and_edges(
             vertex_area[a as usize] += area / 3.0;
         }
     }
-    pairs.sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)));
+    pairs.sort_unstable_by_key(|p| (p.0, p.1));
     let mut neighbours: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
     let mut i = 0;
     while i < pairs.len() {

@@ -291,7 +291,10 @@ pub fn sample_ring(ring: &[DVec2], spacing: f64) -> Vec<DVec2> {
         let (a, b) = (ring[i], ring[(i + 1) % n]);
         let segments = ((b - a).length() / spacing).round().max(1.0) as usize;
         for k in 0..segments {
-            out.push(a.lerp(b, k as f64 / segments as f64));
+            // a + (b − a) t, not a (1 − t) + b t: a coordinate the edge's two
+            // ends share stays exact, so the samples of a straight edge are
+            // collinear and make no sliver triangles.
+            out.push(a + (b - a) * (k as f64 / segments as f64));
         }
     }
     out
@@ -361,11 +364,15 @@ pub fn mesh_contour(contour: &Contour, spacing: f64) -> Result<PieceMesh, Contou
         )));
     }
     let mut triangles = Vec::new();
+    // Triangles thinner than this are rounding slivers between nearly
+    // collinear contour samples: no area, no mass, and a singular rest shape.
+    let min_area = 1e-6 * step.min_element().powi(2);
     for face in cdt.inner_faces() {
         let v = face.vertices();
         let ids = [v[0].fix().index(), v[1].fix().index(), v[2].fix().index()];
         let centroid = (rest[ids[0]] + rest[ids[1]] + rest[ids[2]]) / 3.0;
-        if !contour.contains(centroid) {
+        let area = 0.5 * orient(rest[ids[0]], rest[ids[1]], rest[ids[2]]).abs();
+        if area < min_area || !contour.contains(centroid) {
             continue;
         }
         let mut t = [ids[0] as u32, ids[1] as u32, ids[2] as u32];
@@ -406,6 +413,16 @@ mod tests {
     }
 
     #[test]
+    fn regression_square_of_1_4_m_has_no_sliver_triangles() {
+        // Symptom: a 1.4 m square blew up at step 1. Cause: contour samples
+        // off the x = 1.4 edge by one ulp made zero-area triangles.
+        for size in [1.4, 0.7, 2.1, 1.3] {
+            let m = mesh_contour(&Contour::rectangle(size, size), size / 69.0).unwrap();
+            assert_eq!(m.triangles.len(), 2 * 69 * 69, "size {size}");
+        }
+    }
+
+    #[test]
     fn circle_boundary_particles_lie_on_the_contour() {
         let c = Contour::circle(0.3, 64);
         let m = mesh_contour(&c, 0.02).unwrap();
@@ -424,11 +441,12 @@ mod tests {
     #[test]
     fn self_intersecting_contour_is_rejected() {
         let bow = Contour {
+            // Edge (1, 3) → (0, 0) crosses edge (2, 0) → (0, 2).
             outer: vec![
                 DVec2::ZERO,
-                DVec2::new(1.0, 1.0),
-                DVec2::new(1.0, 0.0),
-                DVec2::new(0.0, 1.0),
+                DVec2::new(2.0, 0.0),
+                DVec2::new(0.0, 2.0),
+                DVec2::new(1.0, 3.0),
             ],
             holes: vec![],
         };

@@ -9,19 +9,19 @@
 pub mod error;
 mod facelist;
 pub mod mesh_out;
-pub mod scene;
-pub mod scenes;
 mod obj;
 mod ply;
+pub mod scene;
+pub mod scenes;
 pub mod solid;
 mod stl;
 mod text;
 
 pub use error::{FormatError, Location};
-pub use scene::{parse_scene, read_scene};
 pub use mesh_out::{
     write_atomic, write_atomic_bytes, write_obj, write_ply, write_ply_with, PlyEncoding,
 };
+pub use scene::{parse_scene, read_scene};
 pub use solid::{
     read_solid, read_solid_bytes, ImportOptions, ImportReport, LengthUnit, SolidFormat, UpAxis,
     DEFAULT_MAX_TRIANGLES, SOLID_EXTENSIONS,

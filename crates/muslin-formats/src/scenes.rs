@@ -43,7 +43,10 @@ pub fn assets_dir() -> PathBuf {
     if let Some(dir) = std::env::var_os("MUSLIN_ASSETS") {
         return PathBuf::from(dir);
     }
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/assets"
+    ))
 }
 
 /// The path of one asset, or an error saying where it was looked for.
@@ -63,13 +66,32 @@ pub fn asset_path(relative: &str) -> Result<PathBuf, FormatError> {
 }
 
 fn load(relative: &str, unit: LengthUnit) -> Result<(TriMesh, ImportReport), FormatError> {
-    read_solid(&asset_path(relative)?, &ImportOptions::new(unit, UpAxis::PosY))
+    read_solid(
+        &asset_path(relative)?,
+        &ImportOptions::new(unit, UpAxis::PosY),
+    )
 }
 
 /// The fabric of the quick scenes: [`Fabric::default`], stable under
 /// leapfrog at 1/600 s down to 2 cm spacing.
 pub fn scene_fabric() -> Fabric {
     Fabric::default()
+}
+
+/// The largest step the built-in scenes use [s].
+pub const MAX_SCENE_DT: f64 = 1.0 / 600.0;
+
+/// The step for a scene's pieces and fabric [s]: the model's stable leapfrog
+/// estimate, at most [`MAX_SCENE_DT`]. Meshes the pieces only (no objects).
+pub fn stable_dt(builder: &ModelBuilder) -> f64 {
+    let pieces_only = ModelBuilder {
+        objects: Vec::new(),
+        ..builder.clone()
+    };
+    pieces_only
+        .build()
+        .map(|m| m.stable_step_estimate().min(MAX_SCENE_DT))
+        .unwrap_or(MAX_SCENE_DT)
 }
 
 /// A square of fabric `size` [m] at `spacing` [m], lying flat with its centre
@@ -95,12 +117,13 @@ pub fn drop_over(mesh: &TriMesh, size: f64, particles: usize, clearance: f64) ->
 pub fn demo() -> BuiltScene {
     let form = shapes::dress_form(&DressFormMeasurements::default(), 4800);
     let piece = drop_over(&form, 1.4, 4900, 0.05);
+    let builder = ModelBuilder::new(scene_fabric())
+        .piece(piece)
+        .object("dress_form", form);
     BuiltScene {
         name: "demo".into(),
-        builder: ModelBuilder::new(scene_fabric())
-            .piece(piece)
-            .object("dress_form", form),
-        dt: 1.0 / 600.0,
+        dt: stable_dt(&builder),
+        builder,
         plan: StepPlan::UntilSettled { max_steps: 3000 },
         settle: SettleCriterion::default(),
         frames_every: 20,
@@ -119,7 +142,9 @@ pub fn peers() -> Result<BuiltScene, FormatError> {
     let piece = square("sheet", 2.0, 2.0 / 69.0, DVec3::new(0.0, 0.6, 0.0));
     Ok(BuiltScene {
         name: "peers_sphere".into(),
-        builder: ModelBuilder::new(fabric).piece(piece).object("sphere", sphere),
+        builder: ModelBuilder::new(fabric)
+            .piece(piece)
+            .object("sphere", sphere),
         dt: 1.0 / 600.0,
         plan: StepPlan::Fixed(1000),
         settle: SettleCriterion::default(),
@@ -133,13 +158,14 @@ pub fn peers() -> Result<BuiltScene, FormatError> {
 pub fn torso(grid: GridSpec) -> BuiltScene {
     let form = shapes::dress_form(&DressFormMeasurements::default(), 4800);
     let piece = drop_over(&form, 1.4, 4850, 0.05);
+    let builder = ModelBuilder::new(scene_fabric())
+        .piece(piece)
+        .object("dress_form", form)
+        .grid(grid);
     BuiltScene {
         name: "torso".into(),
-        builder: ModelBuilder::new(scene_fabric())
-            .piece(piece)
-            .object("dress_form", form)
-            .grid(grid),
-        dt: 1.0 / 600.0,
+        dt: stable_dt(&builder),
+        builder,
         plan: StepPlan::Fixed(1000),
         settle: SettleCriterion::default(),
         frames_every: 0,
@@ -149,7 +175,11 @@ pub fn torso(grid: GridSpec) -> BuiltScene {
 
 /// The chair-sized case: ≈6 530 particles dropped onto a real object file
 /// (`objects/oakChair.obj` in cm, or `bodies/mean_all.obj` in m).
-pub fn chair_sized(asset: &str, unit: LengthUnit, grid: GridSpec) -> Result<BuiltScene, FormatError> {
+pub fn chair_sized(
+    asset: &str,
+    unit: LengthUnit,
+    grid: GridSpec,
+) -> Result<BuiltScene, FormatError> {
     let (mesh, report) = load(asset, unit)?;
     let b = mesh.bounds();
     let size = 1.3 * b.size().x.max(b.size().z);
@@ -158,13 +188,14 @@ pub fn chair_sized(asset: &str, unit: LengthUnit, grid: GridSpec) -> Result<Buil
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
+    let builder = ModelBuilder::new(scene_fabric())
+        .piece(piece)
+        .object(name.clone(), mesh)
+        .grid(grid);
     Ok(BuiltScene {
         name: name.clone(),
-        builder: ModelBuilder::new(scene_fabric())
-            .piece(piece)
-            .object(name.clone(), mesh)
-            .grid(grid),
-        dt: 1.0 / 600.0,
+        dt: stable_dt(&builder),
+        builder,
         plan: StepPlan::Fixed(1000),
         settle: SettleCriterion::default(),
         frames_every: 0,
@@ -176,12 +207,13 @@ pub fn chair_sized(asset: &str, unit: LengthUnit, grid: GridSpec) -> Result<Buil
 pub fn scaling(particles: usize, faces: usize) -> BuiltScene {
     let sphere = shapes::sphere_with_faces(0.5, faces);
     let piece = drop_over(&sphere, 2.0, particles, 0.02);
+    let builder = ModelBuilder::new(scene_fabric())
+        .piece(piece)
+        .object("sphere", sphere);
     BuiltScene {
         name: "scaling".into(),
-        builder: ModelBuilder::new(scene_fabric())
-            .piece(piece)
-            .object("sphere", sphere),
-        dt: 1.0 / 600.0,
+        dt: stable_dt(&builder),
+        builder,
         plan: StepPlan::Fixed(100),
         settle: SettleCriterion::default(),
         frames_every: 0,

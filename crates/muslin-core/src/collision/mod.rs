@@ -9,7 +9,7 @@ pub mod query;
 use crate::mesh::{Aabb, TriMesh};
 use glam::DVec3;
 use grid::{GridSpec, UniformGrid};
-use query::{ccd_segment_face, raycast_face, FaceHit, PackedFace};
+use query::{ccd_segment_face, distance_face_face, raycast_face, FaceHit, PackedFace};
 use rayon::prelude::*;
 
 /// A fixed solid object, prepared for collision queries.
@@ -24,8 +24,8 @@ pub struct CollisionObject {
     /// adjacent_starts[f + 1]` indexes `adjacent`), for the sliding test.
     adjacent_starts: Vec<u32>,
     adjacent: Vec<u32>,
-    /// Per face, a lower bound of the distance to any face not adjacent to it
-    /// [m] (capped at one cell). A particle sliding on face q that moves less
+    /// Per face, the distance to the nearest face not adjacent to it [m]
+    /// (capped at one cell; 0 where the mesh intersects itself). A particle sliding on face q that moves less
     /// than this in a step cannot reach any face but q's neighbours, so
     /// testing only those (the paper's rule) is exact.
     clearance: Vec<f64>,
@@ -103,6 +103,10 @@ impl CollisionObject {
         object
     }
 
+    pub fn clearance_of(&self, f: u32) -> f64 {
+        self.clearance[f as usize]
+    }
+
     pub fn adjacent_faces(&self, f: u32) -> &[u32] {
         &self.adjacent[self.adjacent_starts[f as usize] as usize
             ..self.adjacent_starts[f as usize + 1] as usize]
@@ -126,7 +130,11 @@ impl CollisionObject {
                     }
                     let bg = self.faces[g as usize].aabb();
                     let gap = (bg.min - bf.max).max(bf.min - bg.max).max(DVec3::ZERO);
-                    clearance = clearance.min(gap.length());
+                    if gap.length() < clearance {
+                        let d =
+                            distance_face_face(&self.faces[f as usize], &self.faces[g as usize]);
+                        clearance = clearance.min(d);
+                    }
                 });
                 clearance
             })

@@ -4,7 +4,7 @@
 use crate::mesh::Aabb;
 use glam::DVec3;
 
-/// A triangle packed for the inner collision loop: 16 f64 = 128 bytes.
+/// A triangle packed for the inner collision loop: 20 f64 = 160 bytes.
 #[derive(Clone, Copy, Debug)]
 pub struct PackedFace {
     /// First vertex [m].
@@ -19,13 +19,23 @@ pub struct PackedFace {
     pub d01: f64,
     pub d11: f64,
     pub inv_denom: f64,
+    /// Bounding sphere: centre [m] and radius [m].
+    pub center: DVec3,
+    pub radius: f64,
 }
 
 impl PackedFace {
     pub fn new(a: DVec3, b: DVec3, c: DVec3) -> PackedFace {
         let (e1, e2) = (b - a, c - a);
         let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let center = (a + b + c) / 3.0;
+        let radius = (a - center)
+            .length()
+            .max((b - center).length())
+            .max((c - center).length());
         PackedFace {
+            center,
+            radius,
             a,
             e1,
             e2,
@@ -109,6 +119,66 @@ impl PackedFace {
     }
 }
 
+/// Distance between segments `p1 q1` and `p2 q2` [m] (Ericson, Real-Time
+/// Collision Detection, 5.1.9).
+pub fn distance_segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f64 {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
+    let eps = 1e-30;
+    let (s, t) = if a <= eps && e <= eps {
+        (0.0, 0.0)
+    } else if a <= eps {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(r);
+        if e <= eps {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > eps {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p1 + d1 * s) - (p2 + d2 * t)).length()
+}
+
+/// Distance between two triangles that do not intersect [m]: the least of
+/// the six vertex/triangle and nine edge/edge distances.
+pub fn distance_face_face(f: &PackedFace, g: &PackedFace) -> f64 {
+    let (vf, vg) = (f.vertices(), g.vertices());
+    let mut best = f64::INFINITY;
+    for v in vf {
+        best = best.min((g.closest_point(v) - v).length());
+    }
+    for v in vg {
+        best = best.min((f.closest_point(v) - v).length());
+    }
+    for i in 0..3 {
+        for j in 0..3 {
+            best = best.min(distance_segment_segment(
+                vf[i],
+                vf[(i + 1) % 3],
+                vg[j],
+                vg[(j + 1) % 3],
+            ));
+        }
+    }
+    best
+}
+
 /// A trajectory's contact with a face.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaceHit {
@@ -187,7 +257,7 @@ pub fn ccd_segment_face(
         }
         return None;
     }
-    if s1 >= 0.0 {
+    if s1 >= 0.0 && (p1 - face.center).length_squared() < (face.radius + thickness).powi(2) {
         // Ends inside the layer on its side of the face: push it out, along
         // the normal over the face, radially around its edges and corners
         // (where the offset planes of neighbouring faces leave gaps).

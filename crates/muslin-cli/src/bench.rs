@@ -1,0 +1,323 @@
+//! `muslin bench`: the engine issue's benchmark cases, timed end to end,
+//! printed as a table and optionally written as JSON rows.
+//!
+//! Each case is a built-in scene (muslin_formats::scenes). Timings are
+//! medians of `--repeat` runs; brute force (1×1×1 grid) runs fewer steps and
+//! is scaled to the case's step count, labelled `scaled_from_steps`. The
+//! scaling case runs in a child process so its peak memory is its own.
+
+use crate::CliError;
+use muslin_core::{GridSpec, Simulation};
+use muslin_formats::scenes::{self, BuiltScene, StepPlan};
+use muslin_formats::LengthUnit;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Write the results as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Only the cases whose name contains this (torso, chair, mean_all,
+    /// scaling, peers).
+    #[arg(long)]
+    pub case: Option<String>,
+    /// Runs per row; the median is reported.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Steps of the brute-force (1×1×1) rows before scaling.
+    #[arg(long, default_value_t = 20)]
+    pub brute_force_steps: u64,
+}
+
+/// One row of the benchmark (JSON keys are a promise to scripts).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BenchRow {
+    pub case: String,
+    /// `[Nx, Ny, Nz]` of the (first) object's grid, and whether it was automatic.
+    pub grid: [usize; 3],
+    pub grid_auto: bool,
+    pub particles: usize,
+    pub faces: usize,
+    pub steps: u64,
+    /// Whole steps [s] (median over runs), scaled to `steps` when
+    /// `scaled_from_steps` is set.
+    pub total_s: f64,
+    /// Collision detection + correction [s].
+    pub collision_s: f64,
+    pub forces_s: f64,
+    pub integration_s: f64,
+    pub ms_per_step: f64,
+    /// Model build (meshing, grid) [s].
+    pub build_s: f64,
+    pub scaled_from_steps: Option<u64>,
+    pub runs: usize,
+    pub threads: usize,
+    pub penetrations: usize,
+    pub max_contacts: usize,
+    /// Lowest particle distance to the object's surface [m] at the end.
+    pub min_surface_distance_m: f64,
+    pub thickness_m: f64,
+    /// Peak resident memory of the process [MB] (its own process for the
+    /// scaling case).
+    pub peak_rss_mb: Option<f64>,
+}
+
+struct Case {
+    name: String,
+    make: Box<dyn Fn(GridSpec) -> Result<BuiltScene, CliError>>,
+    grids: Vec<GridSpec>,
+}
+
+fn cases() -> Vec<Case> {
+    let fixed = |d: [usize; 3]| GridSpec::Fixed(d);
+    let paper_torso = vec![
+        fixed([1, 1, 1]),
+        fixed([5, 5, 5]),
+        fixed([15, 23, 7]),
+        fixed([50, 70, 30]),
+        fixed([100, 250, 50]),
+        GridSpec::Auto,
+    ];
+    let chair_grids = vec![
+        fixed([1, 1, 1]),
+        fixed([50, 50, 50]),
+        fixed([100, 250, 50]),
+        GridSpec::Auto,
+    ];
+    vec![
+        Case {
+            name: "torso".into(),
+            make: Box::new(|g| Ok(scenes::torso(g))),
+            grids: paper_torso,
+        },
+        Case {
+            name: "chair_oak".into(),
+            make: Box::new(|g| {
+                Ok(scenes::chair_sized(
+                    "objects/oakChair.obj",
+                    LengthUnit::Centimetre,
+                    g,
+                )?)
+            }),
+            grids: chair_grids.clone(),
+        },
+        Case {
+            name: "chair_mean_all".into(),
+            make: Box::new(|g| {
+                Ok(scenes::chair_sized(
+                    "bodies/mean_all.obj",
+                    LengthUnit::Metre,
+                    g,
+                )?)
+            }),
+            grids: chair_grids,
+        },
+        Case {
+            name: "peers_sphere".into(),
+            make: Box::new(|_| Ok(scenes::peers()?)),
+            grids: vec![GridSpec::Auto],
+        },
+        Case {
+            name: "scaling".into(),
+            make: Box::new(|_| Ok(scenes::scaling(100_000, 1_000_000))),
+            grids: vec![GridSpec::Auto],
+        },
+    ]
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, CliError> {
+    let brute = grid == GridSpec::Fixed([1, 1, 1]);
+    let mut totals = Vec::new();
+    let mut collisions = Vec::new();
+    let mut forces = Vec::new();
+    let mut integrations = Vec::new();
+    let mut builds = Vec::new();
+    let mut last: Option<(Simulation, u64)> = None;
+    let runs = if brute { 1 } else { args.repeat.max(1) };
+    for _ in 0..runs {
+        let scene = (case.make)(grid)?;
+        let planned = match scene.plan {
+            StepPlan::Fixed(n) => n,
+            StepPlan::UntilSettled { max_steps } => max_steps,
+        };
+        let steps = if brute {
+            args.brute_force_steps.min(planned)
+        } else {
+            planned
+        };
+        let t = Instant::now();
+        let model = scene.builder.build()?;
+        builds.push(t.elapsed().as_secs_f64());
+        let mut sim = Simulation::new(model, scene.dt);
+        sim.run(steps, |_| {});
+        let r = sim.report();
+        let scale = planned as f64 / steps as f64;
+        totals.push(r.wall_s * scale);
+        collisions.push((r.stages["collision_detection"] + r.stages["correction"]) * scale);
+        forces.push(r.stages["forces"] * scale);
+        integrations.push(r.stages["integration"] * scale);
+        last = Some((sim, planned));
+    }
+    let (sim, planned) = last.expect("at least one run");
+    let r = sim.report();
+    let th = sim.model.fabric.thickness;
+    let min_distance = sim
+        .state
+        .positions
+        .iter()
+        .filter_map(|&p| {
+            sim.model
+                .objects
+                .iter()
+                .filter_map(|o| o.distance_within(p, 0.05))
+                .reduce(f64::min)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let total = median(totals);
+    Ok(BenchRow {
+        case: case.name.clone(),
+        grid: r.objects[0].grid,
+        grid_auto: grid == GridSpec::Auto,
+        particles: r.particles,
+        faces: r.faces,
+        steps: planned,
+        total_s: total,
+        collision_s: median(collisions),
+        forces_s: median(forces),
+        integration_s: median(integrations),
+        ms_per_step: 1e3 * total / planned as f64,
+        build_s: median(builds),
+        scaled_from_steps: brute.then_some(r.steps),
+        runs,
+        threads: rayon::current_num_threads(),
+        penetrations: r.penetrations,
+        max_contacts: r.max_contacts,
+        min_surface_distance_m: min_distance,
+        thickness_m: th,
+        peak_rss_mb: peak_rss_mb(),
+    })
+}
+
+/// Runs the scaling case in a child process (its own peak memory).
+fn run_isolated(case: &str, args: &BenchArgs) -> Result<Vec<BenchRow>, CliError> {
+    let exe = std::env::current_exe().map_err(|e| CliError::failure(e.to_string()))?;
+    let json =
+        std::env::temp_dir().join(format!("muslin-bench-{}-{case}.json", std::process::id()));
+    let status = std::process::Command::new(exe)
+        .args(["bench", "--case", case, "--repeat"])
+        .arg(args.repeat.to_string())
+        .arg("--json")
+        .arg(&json)
+        .env("MUSLIN_BENCH_CHILD", "1")
+        .stdout(std::process::Stdio::null())
+        .status()
+        .map_err(|e| CliError::failure(format!("cannot run the {case} case: {e}")))?;
+    if !status.success() {
+        return Err(CliError::failure(format!(
+            "the {case} case failed ({status})"
+        )));
+    }
+    let text = std::fs::read_to_string(&json).map_err(|e| CliError::failure(e.to_string()))?;
+    let _ = std::fs::remove_file(&json);
+    serde_json::from_str(&text).map_err(|e| CliError::failure(e.to_string()))
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), CliError> {
+    let child = std::env::var_os("MUSLIN_BENCH_CHILD").is_some();
+    let mut rows = Vec::new();
+    println!(
+        "{:<16} {:>14} {:>4} {:>9} {:>8} {:>6} {:>9} {:>9} {:>8} {:>8} {:>6} {:>8}",
+        "case",
+        "grid",
+        "auto",
+        "particles",
+        "faces",
+        "steps",
+        "total_s",
+        "collis_s",
+        "forces_s",
+        "ms/step",
+        "pen",
+        "rss_MB"
+    );
+    for case in cases() {
+        if let Some(filter) = &args.case {
+            if !case.name.contains(filter.as_str()) {
+                continue;
+            }
+        }
+        let isolated = case.name == "scaling" && !child;
+        let case_rows = if isolated {
+            run_isolated(&case.name, args)?
+        } else {
+            case.grids
+                .iter()
+                .map(|&g| run_row(&case, g, args))
+                .collect::<Result<Vec<_>, _>>()?
+        };
+        for row in case_rows {
+            println!(
+                "{:<16} {:>14} {:>4} {:>9} {:>8} {:>6} {:>9.3} {:>9.3} {:>8.3} {:>8.3} {:>6} {:>8}{}",
+                row.case,
+                format!("{}x{}x{}", row.grid[0], row.grid[1], row.grid[2]),
+                if row.grid_auto { "yes" } else { "" },
+                row.particles,
+                row.faces,
+                row.steps,
+                row.total_s,
+                row.collision_s,
+                row.forces_s,
+                row.ms_per_step,
+                row.penetrations,
+                row.peak_rss_mb.map(|m| format!("{m:.0}")).unwrap_or_default(),
+                row.scaled_from_steps
+                    .map(|s| format!("  (scaled from {s} steps)"))
+                    .unwrap_or_default()
+            );
+            rows.push(row);
+        }
+    }
+    let best_fixed = |case: &str| {
+        rows.iter()
+            .filter(|r| r.case == case && !r.grid_auto && r.scaled_from_steps.is_none())
+            .map(|r| r.total_s)
+            .fold(f64::INFINITY, f64::min)
+    };
+    for r in rows.iter().filter(|r| r.grid_auto) {
+        let best = best_fixed(&r.case);
+        let brute = rows
+            .iter()
+            .find(|b| b.case == r.case && b.grid == [1, 1, 1] && !b.grid_auto);
+        if best.is_finite() {
+            print!(
+                "{}: automatic grid / best fixed grid = {:.2}",
+                r.case,
+                r.total_s / best
+            );
+            if let Some(b) = brute {
+                print!("; brute force / automatic = {:.0}×", b.total_s / r.total_s);
+            }
+            println!();
+        }
+    }
+    if let Some(path) = &args.json {
+        let text =
+            serde_json::to_string_pretty(&rows).map_err(|e| CliError::failure(e.to_string()))?;
+        muslin_formats::write_atomic_bytes(path, text.as_bytes()).map_err(CliError::output)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,123 @@
+//! The subcommands. Each turns its input into a [`BuiltScene`]; [`simulate`]
+//! runs any scene the same way and writes its outputs.
+
+pub mod demo;
+pub mod drop;
+pub mod run;
+
+use crate::error::{exit, CliError};
+use crate::output::{self, FrameWriter};
+use crate::progress::Progress;
+use muslin_core::{Model, RunReport, Simulation};
+use muslin_formats::scenes::{BuiltScene, StepPlan};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Options every simulating command shares.
+pub struct Common {
+    pub out: PathBuf,
+    pub quiet: bool,
+}
+
+/// What a finished run produced.
+pub struct Outcome {
+    pub report: RunReport,
+    /// Files written, relative to the output folder.
+    pub outputs: Vec<String>,
+    pub out: PathBuf,
+}
+
+/// Builds the model of `scene` (or takes `model`, already built from it),
+/// runs it by its plan with a progress display, and writes the outputs.
+/// A blow-up still writes everything (the state is the last good one).
+pub fn simulate(
+    scene: &BuiltScene,
+    model: Option<Model>,
+    common: &Common,
+) -> Result<Outcome, CliError> {
+    let model = match model {
+        Some(m) => m,
+        None => scene.builder.build()?,
+    };
+    output::prepare_dir(&common.out, scene.frames_every > 0)?;
+    let mut sim = Simulation::new(model, scene.dt);
+    sim.settle = scene.settle;
+    let mut frames = FrameWriter::new(&common.out, scene.frames_every);
+    match scene.plan {
+        StepPlan::Fixed(n) => {
+            let mut progress = Progress::new(common.quiet, Some(n), n);
+            sim.run(n, |s| {
+                progress.update(s);
+                frames.after_step(s);
+            });
+            progress.finish();
+        }
+        StepPlan::UntilSettled { max_steps } => {
+            let mut progress = Progress::new(common.quiet, None, max_steps);
+            sim.run_until_settled(max_steps, |s| {
+                progress.update(s);
+                frames.after_step(s);
+            });
+            progress.finish();
+        }
+    }
+    let (report, outputs) = output::write_results(&common.out, scene, &sim, frames)?;
+    Ok(Outcome {
+        report,
+        outputs,
+        out: common.out.clone(),
+    })
+}
+
+/// Prints `line` on stdout unless quiet (a closed stdout is not an error).
+pub fn say(quiet: bool, line: &str) {
+    if !quiet {
+        let _ = writeln!(std::io::stdout(), "{line}");
+    }
+}
+
+/// The one-line summary every command prints at the end.
+pub fn summary_line(outcome: &Outcome) -> String {
+    let r = &outcome.report;
+    format!(
+        "{} steps ({:.2} s simulated) in {:.1} s, {}, {} penetrations; outputs in {}",
+        r.steps,
+        r.simulated_time_s,
+        r.wall_s,
+        if r.settled { "settled" } else { "not settled" },
+        r.penetrations,
+        outcome.out.display()
+    )
+}
+
+/// Exit status after the outputs are written: a blow-up is exit code 3.
+pub fn check_blow_up(outcome: &Outcome) -> Result<(), CliError> {
+    match &outcome.report.blow_up {
+        None => Ok(()),
+        Some(b) => Err(CliError {
+            message: format!(
+                "the simulation blew up at step {}: {}; the outputs in {} hold the last good state",
+                b.step,
+                b.reason,
+                outcome.out.display()
+            ),
+            code: exit::BLOW_UP,
+        }),
+    }
+}
+
+/// A positive, finite option value, or a usage error naming the option.
+pub fn positive(option: &str, value: f64, unit: &str) -> Result<f64, CliError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(CliError::input(format!(
+            "{option} must be a positive number [{unit}], got {value}"
+        )))
+    }
+}
+
+/// `dir/name` for display.
+pub fn shown(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
