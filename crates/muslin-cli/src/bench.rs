@@ -2,8 +2,10 @@
 //! printed as a table and optionally written as JSON rows.
 //!
 //! Each case is a built-in scene (muslin_formats::scenes). Timings are
-//! medians of `--repeat` runs; brute force (1×1×1 grid) runs fewer steps and
-//! is scaled to the case's step count, labelled `scaled_from_steps`. The
+//! medians of `--repeat` runs; brute force (1×1×1 grid) is timed over the
+//! last `--brute-force-steps` steps of the run (the state of the earlier
+//! steps comes from an automatic-grid run) and scaled to the case's step
+//! count, labelled `scaled_from_steps`. The
 //! scaling case runs in a child process so its peak memory is its own.
 
 use crate::CliError;
@@ -62,6 +64,8 @@ pub struct BenchRow {
     /// Peak resident memory of the process [MB] (its own process for the
     /// scaling case).
     pub peak_rss_mb: Option<f64>,
+    /// Set when the run blew up (its timings then cover fewer steps).
+    pub blow_up: Option<String>,
 }
 
 struct Case {
@@ -146,7 +150,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
     let mut forces = Vec::new();
     let mut integrations = Vec::new();
     let mut builds = Vec::new();
-    let mut last: Option<(Simulation, u64)> = None;
+    let mut last: Option<(Simulation, u64, u64)> = None;
     let runs = if brute { 1 } else { args.repeat.max(1) };
     for _ in 0..runs {
         let scene = (case.make)(grid)?;
@@ -154,25 +158,36 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
             StepPlan::Fixed(n) => n,
             StepPlan::UntilSettled { max_steps } => max_steps,
         };
-        let steps = if brute {
-            args.brute_force_steps.min(planned)
-        } else {
-            planned
-        };
         let t = Instant::now();
         let model = scene.builder.build()?;
         builds.push(t.elapsed().as_secs_f64());
-        let mut sim = Simulation::new(model, scene.dt);
-        sim.run(steps, |_| {});
+        let (sim, steps) = if brute {
+            // Brute force is timed over the run's last steps, when the cloth
+            // touches the object, not its first ones, when nothing does: run
+            // to there with the automatic grid, then carry the state over.
+            let timed = args.brute_force_steps.min(planned);
+            let lead = (case.make)(GridSpec::Auto)?.builder.build()?;
+            let mut warm = Simulation::new(lead, scene.dt);
+            warm.run(planned - timed, |_| {});
+            let mut sim = Simulation::new(model, scene.dt);
+            sim.state = warm.state;
+            sim.run(timed, |_| {});
+            (sim, timed)
+        } else {
+            let mut sim = Simulation::new(model, scene.dt);
+            sim.run(planned, |_| {});
+            (sim, planned)
+        };
         let r = sim.report();
-        let scale = planned as f64 / steps as f64;
+        let ran = (r.steps - (planned - steps)).max(1);
+        let scale = planned as f64 / ran as f64;
         totals.push(r.wall_s * scale);
         collisions.push((r.stages["collision_detection"] + r.stages["correction"]) * scale);
         forces.push(r.stages["forces"] * scale);
         integrations.push(r.stages["integration"] * scale);
-        last = Some((sim, planned));
+        last = Some((sim, planned, ran));
     }
-    let (sim, planned) = last.expect("at least one run");
+    let (sim, planned, ran) = last.expect("at least one run");
     let r = sim.report();
     let th = sim.model.fabric.thickness;
     let min_distance = sim
@@ -201,7 +216,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         integration_s: median(integrations),
         ms_per_step: 1e3 * total / planned as f64,
         build_s: median(builds),
-        scaled_from_steps: brute.then_some(r.steps),
+        scaled_from_steps: brute.then_some(ran),
         runs,
         threads: rayon::current_num_threads(),
         penetrations: r.penetrations,
@@ -209,6 +224,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         min_surface_distance_m: min_distance,
         thickness_m: th,
         peak_rss_mb: peak_rss_mb(),
+        blow_up: r.blow_up.map(|b| format!("step {}: {}", b.step, b.reason)),
     })
 }
 
@@ -288,6 +304,9 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     .map(|s| format!("  (scaled from {s} steps)"))
                     .unwrap_or_default()
             );
+            if let Some(b) = &row.blow_up {
+                println!("  BLOW-UP: {b}");
+            }
             rows.push(row);
         }
     }

@@ -66,18 +66,19 @@ pub struct Fabric {
 }
 
 impl Default for Fabric {
-    /// A light, soft knit-like fabric (150 g/m², 2 mm) whose stiffness lets
-    /// the paper's explicit leapfrog run at 1/600 s steps at 3 cm spacing
-    /// (the peers' scene). Leapfrog's stable step scales with
+    /// A light, soft jersey-like knit (150 g/m², 2 mm, 10 N/m: the
+    /// low-strain region of a knit's tensile curve) whose stiffness lets the
+    /// paper's explicit leapfrog run at 1/600 s steps at 3 cm spacing (the
+    /// peers' scene; at 20 N/m its free corners go unstable there). Leapfrog's stable step scales with
     /// `spacing × √(density / stiffness)`: real wovens (hundreds of N/m)
     /// need much smaller steps or the implicit solver.
     fn default() -> Fabric {
         Fabric {
             density: 0.15,
             thickness: 0.002,
-            stretch_warp: 20.0,
-            stretch_weft: 20.0,
-            shear: 5.0,
+            stretch_warp: 10.0,
+            stretch_weft: 10.0,
+            shear: 2.5,
             bending: 2.0e-6,
             stretch_damping: 0.0005,
             damping: 0.1,

@@ -1,10 +1,10 @@
 //! Forces on every particle (method.md, "Fabric model"):
 //! `F = m g − C r' + Σ F_kl + F_air`, with the internal interactions of
 //! [`crate::model::Membrane`] (stretch, shear, their damping) and
-//! [`crate::model::Bending`] (bending).
+//! [`crate::model::Bending`] (bending), and air drag per triangle.
 //!
 //! Elements write their corner forces into a buffer in parallel; each
-//! particle then sums its own slots in a fixed order. No atomics, no
+//! particle then sums its own entries in a fixed order. No atomics, no
 //! order-dependent float sums: the same bits for any thread count.
 
 use crate::fabric::AIR_DENSITY;
@@ -15,15 +15,20 @@ use rayon::prelude::*;
 /// Workspace of the force stage: holds no state, can be freed at any time.
 #[derive(Clone, Debug, Default)]
 pub struct ForceScratch {
-    element: Vec<DVec3>,
-    /// Area-weighted normals of the cloth triangles (|n| = 2 × area) [m²].
-    triangle_normals: Vec<DVec3>,
-    /// Curvature vector of each bending stencil.
+    /// Corner forces of the membranes, 3 per triangle [N].
+    corners: Vec<DVec3>,
+    /// `d_k = Σ_j w_j x_j` of each bending stencil.
     curvature: Vec<DVec3>,
 }
 
-/// Parallel loops below this many items run on one thread.
-const MIN_PAR: usize = 512;
+/// Items per parallel job: one job per worker for large loops, a single
+/// inline job for small ones. Handing a job to the other core costs tens of
+/// µs on the 2-core VMs we measure on (the sibling worker must be woken), a
+/// membrane 50 ns: below ~16 000 items a loop is faster on one core.
+pub(crate) fn job_len(len: usize) -> usize {
+    const MIN_JOB: usize = 16_384;
+    len.div_ceil(rayon::current_num_threads()).max(MIN_JOB)
+}
 
 /// Computes the total force on each particle [N] into `forces`.
 pub fn compute_forces(
@@ -35,96 +40,84 @@ pub fn compute_forces(
 ) {
     let fabric = &model.fabric;
     let nm = model.membranes.len();
-    scratch.element.resize(3 * nm, DVec3::ZERO);
-    scratch.triangle_normals.resize(nm, DVec3::ZERO);
-    let membrane_out = &mut scratch.element[..];
+    scratch.corners.resize(3 * nm, DVec3::ZERO);
     let (k_u, k_v, k_s, damp) = (
         fabric.stretch_warp,
         fabric.stretch_weft,
         fabric.shear,
         fabric.stretch_damping,
     );
-    membrane_out
+    let drag = 0.5 * AIR_DENSITY * fabric.drag;
+    scratch
+        .corners
         .par_chunks_mut(3)
-        .zip(scratch.triangle_normals.par_iter_mut())
         .zip(model.membranes.par_iter())
-        .with_min_len(MIN_PAR)
-        .for_each(|((out, normal), m)| {
+        .with_min_len(job_len(nm))
+        .for_each(|(out, m)| {
             let [i0, i1, i2] = m.vertices.map(|i| i as usize);
-            let (x0, x1, x2) = (positions[i0], positions[i1], positions[i2]);
-            let (e1, e2) = (x1 - x0, x2 - x0);
-            *normal = e1.cross(e2);
+            let x0 = positions[i0];
+            let (e1, e2) = (positions[i1] - x0, positions[i2] - x0);
             let [b00, b01, b10, b11] = m.rest_inverse;
             // Deformation gradient columns: F = [e1 e2] B.
             let wu = e1 * b00 + e2 * b10;
             let wv = e1 * b01 + e2 * b11;
             let (lu, lv) = (wu.length().max(1e-12), wv.length().max(1e-12));
-            let (nu, nv) = (wu / lu, wv / lv);
+            let (nu, nv) = (wu * lu.recip(), wv * lv.recip());
             // Their rates, for the strain-rate damping.
-            let (v0, v1, v2) = (velocities[i0], velocities[i1], velocities[i2]);
-            let (r1, r2) = (v1 - v0, v2 - v0);
+            let v0 = velocities[i0];
+            let (r1, r2) = (velocities[i1] - v0, velocities[i2] - v0);
             let du = r1 * b00 + r2 * b10;
             let dv = r1 * b01 + r2 * b11;
-            let shear = wu.dot(wv);
-            let shear_rate = du.dot(wv) + wu.dot(dv);
             // P = ∂Ψ/∂F per rest area, columns (P_u, P_v):
             // Ψ = ½k_u(|w_u|−1)² + ½k_v(|w_v|−1)² + ½k_s(w_u·w_v)², plus the
             // dashpots d·Ċ on each condition C.
             let cu = k_u * (lu - 1.0) + damp * nu.dot(du);
             let cv = k_v * (lv - 1.0) + damp * nv.dot(dv);
-            let cs = k_s * shear + damp * shear_rate;
+            let cs = k_s * wu.dot(wv) + damp * (du.dot(wv) + wu.dot(dv));
             let pu = (nu * cu + wv * cs) * m.area;
             let pv = (nv * cv + wu * cs) * m.area;
             // f_k = −∂E/∂e_k = −Σ_j P_j B_kj; f_0 = −(f_1 + f_2).
             let f1 = -(pu * b00 + pv * b01);
             let f2 = -(pu * b10 + pv * b11);
-            out[0] = -(f1 + f2);
-            out[1] = f1;
-            out[2] = f2;
+            // Air drag on the triangle, a third to each corner:
+            // F = −½ ρ C_d A (v·n)|v·n| n, v the triangle's mean velocity.
+            let normal2 = e1.cross(e2); // |normal2| = 2 × area
+            let area2 = normal2.length();
+            let mean_v = (v0 * 3.0 + r1 + r2) * (1.0 / 3.0);
+            let vn = mean_v.dot(normal2) / area2.max(1e-300);
+            let f_air = normal2 * (-drag * vn * vn.abs() / 6.0);
+            out[0] = f_air - (f1 + f2);
+            out[1] = f_air + f1;
+            out[2] = f_air + f2;
         });
-    // Bending: E_k = ½|d_k|², d_k = Σ_j w_j x_j  ⇒  f_j = −w_j d_k (gathered below).
+    // Bending: E_k = ½|d_k|², d_k = Σ_j w_j x_j  ⇒  f_j = −w_j d_k.
     let bending = &model.bending;
     scratch.curvature.resize(bending.len(), DVec3::ZERO);
     scratch
         .curvature
         .par_iter_mut()
         .enumerate()
-        .with_min_len(MIN_PAR)
+        .with_min_len(job_len(bending.len()))
         .for_each(|(k, d)| *d = bending.curvature_vector(k, positions));
-    let element = &scratch.element;
-    let normals = &scratch.triangle_normals;
+    let corners = &scratch.corners;
     let curvature = &scratch.curvature;
+    let g = &model.gather;
     let gravity = model.gravity;
     let damping = fabric.damping;
-    let drag = 0.5 * AIR_DENSITY * fabric.drag;
-    let membrane_slots = (3 * nm) as u32;
     forces
         .par_iter_mut()
         .enumerate()
-        .with_min_len(MIN_PAR)
+        .with_min_len(job_len(model.particle_count()))
         .for_each(|(i, f)| {
-            let slots = &model.gather_slots
-                [model.gather_starts[i] as usize..model.gather_starts[i + 1] as usize];
-            let mut sum = DVec3::ZERO;
-            let mut normal = DVec3::ZERO;
-            for &s in slots {
-                if s < membrane_slots {
-                    sum += element[s as usize];
-                    normal += normals[(s / 3) as usize];
-                } else {
-                    let e = (s - membrane_slots) as usize;
-                    sum -= curvature[bending.stencil_of[e] as usize] * bending.weights[e];
-                }
-            }
             let m = model.mass[i];
-            let v = velocities[i];
-            // Medium damping (the paper's −C r', C = damping × m) and air
-            // drag on the velocity normal to the cloth:
-            // F_air = −½ ρ C_d A (v·n)|v·n| n.
-            let n = normal.normalize_or_zero();
-            let vn = v.dot(n);
-            *f = sum + gravity * m
-                - v * (damping * m)
-                - n * (drag * model.particle_area[i] * vn * vn.abs());
+            // Gravity and the medium's damping (the paper's −C r', C = damping × m).
+            let mut sum = gravity * m - velocities[i] * (damping * m);
+            for &s in &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize] {
+                sum += corners[s as usize];
+            }
+            for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
+                sum -= curvature[k as usize] * w;
+            }
+            *f = sum;
         });
 }

@@ -75,6 +75,18 @@ impl Bending {
     }
 }
 
+/// Compressed per-particle lists for the force gather: particle i sums the
+/// membrane corner forces `corners[corner_starts[i]..corner_starts[i + 1]]`
+/// (slot 3t + c: triangle t, corner c) and `−w d_k` for its bending pairs
+/// `(k, w)` in `bends[bend_starts[i]..bend_starts[i + 1]]`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Gather {
+    pub corner_starts: Vec<u32>,
+    pub corners: Vec<u32>,
+    pub bend_starts: Vec<u32>,
+    pub bends: Vec<(u32, f64)>,
+}
+
 /// Where a piece's particles and triangles sit in the model arrays.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PieceRange {
@@ -107,11 +119,8 @@ pub struct Model {
     /// Rest lengths of the triangle edges [m] with their vertices, for the
     /// strain report.
     pub edges: Vec<([u32; 2], f64)>,
-    /// Per particle, the element force slots it sums (compressed rows):
-    /// slots `< 3 × membranes` are membrane corners (slot / 3 = triangle),
-    /// the others bending stencil entries (slot − 3 × membranes).
-    pub(crate) gather_starts: Vec<u32>,
-    pub(crate) gather_slots: Vec<u32>,
+    /// Per particle, the element forces it sums (see [`Gather`]).
+    pub(crate) gather: Gather,
     pub objects: Vec<CollisionObject>,
 }
 
@@ -255,8 +264,7 @@ impl ModelBuilder {
             membranes: Vec::new(),
             bending: Bending::default(),
             edges: Vec::new(),
-            gather_starts: Vec::new(),
-            gather_slots: Vec::new(),
+            gather: Gather::default(),
             objects: Vec::new(),
         };
         for piece in &self.pieces {
@@ -429,24 +437,30 @@ fn add_bending_and_edges(
     }
 }
 
-/// Per particle, the slots of the element force buffer to sum, in a fixed
-/// order: the gather that keeps the force sum independent of threads.
+/// Per particle, what to sum in the force gather, in a fixed order (the
+/// gather that keeps the force sum independent of threads): its membrane
+/// corner slots, then its (bending stencil, weight) pairs.
 fn build_gather(model: &mut Model) {
     let n = model.rest.len();
-    let mut per: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut corners: Vec<Vec<u32>> = vec![Vec::new(); n];
     for (m, e) in model.membranes.iter().enumerate() {
         for (k, &v) in e.vertices.iter().enumerate() {
-            per[v as usize].push((3 * m + k) as u32);
+            corners[v as usize].push((3 * m + k) as u32);
         }
     }
-    let offset = 3 * model.membranes.len();
-    for (e, &v) in model.bending.vertices.iter().enumerate() {
-        per[v as usize].push((offset + e) as u32);
+    let mut bends: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+    let b = &model.bending;
+    for e in 0..b.vertices.len() {
+        bends[b.vertices[e] as usize].push((b.stencil_of[e], b.weights[e]));
     }
-    model.gather_starts = Vec::with_capacity(n + 1);
-    model.gather_starts.push(0);
-    for slots in per {
-        model.gather_slots.extend(slots);
-        model.gather_starts.push(model.gather_slots.len() as u32);
+    let g = &mut model.gather;
+    *g = Gather::default();
+    g.corner_starts.push(0);
+    g.bend_starts.push(0);
+    for (c, b) in corners.into_iter().zip(bends) {
+        g.corners.extend(c);
+        g.corner_starts.push(g.corners.len() as u32);
+        g.bends.extend(b);
+        g.bend_starts.push(g.bends.len() as u32);
     }
 }

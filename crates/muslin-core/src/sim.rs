@@ -119,30 +119,38 @@ impl Simulation {
     }
 
     /// Steps `n` times (stops early on a blow-up), calling `progress` after each.
-    pub fn run(&mut self, n: u64, mut progress: impl FnMut(&Simulation)) {
-        for _ in 0..n {
-            self.step();
-            progress(self);
-            if self.blow_up.is_some() {
-                break;
-            }
-        }
+    pub fn run(&mut self, n: u64, progress: impl FnMut(&Simulation) + Send) {
+        self.run_while(n, false, progress);
     }
 
     /// Steps until settled or `max_steps`; returns whether it settled.
     pub fn run_until_settled(
         &mut self,
         max_steps: u64,
-        mut progress: impl FnMut(&Simulation),
+        progress: impl FnMut(&Simulation) + Send,
     ) -> bool {
-        for _ in 0..max_steps {
-            self.step();
-            progress(self);
-            if self.is_settled() || self.blow_up.is_some() {
-                break;
-            }
-        }
+        self.run_while(max_steps, true, progress);
         self.is_settled()
+    }
+
+    /// The step loop runs on a worker of the thread pool, so that the
+    /// parallel loops of each step start without handing the work to
+    /// another thread and waiting for it to wake.
+    fn run_while(
+        &mut self,
+        max_steps: u64,
+        until_settled: bool,
+        mut progress: impl FnMut(&Simulation) + Send,
+    ) {
+        rayon::scope(|_| {
+            for _ in 0..max_steps {
+                self.step();
+                progress(self);
+                if self.blow_up.is_some() || (until_settled && self.is_settled()) {
+                    break;
+                }
+            }
+        });
     }
 
     pub fn is_settled(&self) -> bool {

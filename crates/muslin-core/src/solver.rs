@@ -19,7 +19,7 @@
 use crate::collision::query::FaceHit;
 use crate::collision::{Contact, ObjectHit};
 use crate::fabric::Friction;
-use crate::forces::{compute_forces, ForceScratch};
+use crate::forces::{compute_forces, job_len, ForceScratch};
 use crate::model::Model;
 use crate::state::{deterministic_sum, State};
 use glam::DVec3;
@@ -53,9 +53,12 @@ pub struct Scratch {
     forces: Vec<DVec3>,
     force_scratch: ForceScratch,
     hits: Vec<Option<ObjectHit>>,
+    /// Per particle, a lower bound of its distance to every object face
+    /// beyond the thickness [m], shrunk by each step's travel; the search is
+    /// skipped while it exceeds the travel. A cache: any value ≤ the truth
+    /// (0 included) gives the same result.
+    safe: Vec<f64>,
 }
-
-const MIN_PAR: usize = 512;
 
 /// How many times a corrected trajectory is tested again (a particle pushed
 /// out of one face into a neighbour, in a concave corner).
@@ -93,7 +96,7 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
         .zip(state.contacts.par_iter_mut())
         .zip(state.contact_forces.par_iter_mut())
         .enumerate()
-        .with_min_len(MIN_PAR)
+        .with_min_len(job_len(n))
         .map(|(i, ((((x, x_prev), v), contact), normal_force))| {
             *x_prev = *x;
             let w = model.inverse_mass[i];
@@ -162,17 +165,28 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
 
     // Detection: the hits of this step's trajectories.
     let hits = &mut scratch.hits;
+    scratch.safe.resize(n, 0.0);
     hits.par_iter_mut()
         .zip(state.positions.par_iter_mut())
         .zip(state.contacts.par_iter())
+        .zip(scratch.safe.par_iter_mut())
         .enumerate()
-        .with_min_len(MIN_PAR)
-        .for_each(|(i, ((hit, x), contact))| {
+        .with_min_len(job_len(n))
+        .for_each(|(i, (((hit, x), contact), safe))| {
             *hit = None;
             if model.inverse_mass[i] == 0.0 {
                 return;
             }
             let p0 = state.positions_prev[i];
+            if contact.is_none() {
+                // Known to be farther than `safe` + thickness from every face
+                // at the step's start: a shorter move cannot reach one.
+                let travel = (*x - p0).length();
+                if *safe > travel {
+                    *safe -= travel;
+                    return;
+                }
+            }
             if let Some(c) = *contact {
                 // Still over face q? Keep it on q's plane at the thickness.
                 let face = &model.objects[c.object as usize].faces[c.face as usize];
@@ -182,7 +196,13 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
                     *x = on_plane + face.normal * (c.side * thickness);
                 }
             }
-            *hit = detect_all(model, i, p0, *x, thickness, *contact);
+            let (found, clearance) = detect_all(model, p0, *x, thickness, *contact);
+            *hit = found;
+            *safe = if contact.is_none() {
+                clearance - thickness
+            } else {
+                0.0
+            };
         });
     let t3 = Instant::now();
     report.stages[2] = (t3 - t2).as_secs_f64();
@@ -197,7 +217,7 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
         .zip(state.contact_forces.par_iter_mut())
         .zip(hits.par_iter())
         .enumerate()
-        .with_min_len(MIN_PAR)
+        .with_min_len(job_len(n))
         .map(|(i, (((((x, v), contact), last), normal_force), hit))| {
             let Some(mut hit) = *hit else {
                 if let Some(c) = *contact {
@@ -218,7 +238,7 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
                 let target = corrected_position(model, &hit, end);
                 *x = target;
                 *contact = Some(hit.contact);
-                match detect_all(model, i, p0, target, thickness, Some(hit.contact)) {
+                match detect_all(model, p0, target, thickness, Some(hit.contact)).0 {
                     Some(next)
                         if !(next.contact == hit.contact
                             && (corrected_position(model, &next, end) - target).length()
@@ -255,13 +275,15 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
     report.stages[3] = (t4 - t3).as_secs_f64();
 
     report.corrected = corrected;
-    report.contacts = state.contacts.iter().filter(|c| c.is_some()).count();
     let v = &state.velocities;
-    report.max_speed = v
+    let (max_speed2, contacts) = v
         .par_iter()
-        .map(|v| v.length_squared())
-        .reduce(|| 0.0, f64::max)
-        .sqrt();
+        .zip(state.contacts.par_iter())
+        .with_min_len(job_len(n))
+        .map(|(v, c)| (v.length_squared(), c.is_some() as usize))
+        .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
+    report.max_speed = max_speed2.sqrt();
+    report.contacts = contacts;
     report.kinetic_energy = deterministic_sum(n, |i| 0.5 * model.mass[i] * v[i].length_squared());
     state.time += dt;
     state.step += 1;
@@ -296,22 +318,25 @@ fn corrected_position(model: &Model, hit: &ObjectHit, end: DVec3) -> DVec3 {
     point + direction * th
 }
 
-/// The earliest hit of trajectory `p0 → p1` over all objects.
+/// The earliest hit of trajectory `p0 → p1` over all objects, and a lower
+/// bound of the distance from `p1` to every object face when there is none.
 fn detect_all(
     model: &Model,
-    _particle: usize,
     p0: DVec3,
     p1: DVec3,
     thickness: f64,
     hint: Option<Contact>,
-) -> Option<ObjectHit> {
+) -> (Option<ObjectHit>, f64) {
     let mut best: Option<ObjectHit> = None;
+    let mut clearance = f64::INFINITY;
     for (k, object) in model.objects.iter().enumerate() {
-        if let Some(h) = object.detect(k as u32, p0, p1, thickness, hint) {
+        let (hit, c) = object.detect(k as u32, p0, p1, thickness, hint);
+        clearance = clearance.min(c);
+        if let Some(h) = hit {
             if best.is_none_or(|b| h.hit.t < b.hit.t) {
                 best = Some(h);
             }
         }
     }
-    best
+    (best, if best.is_some() { 0.0 } else { clearance })
 }

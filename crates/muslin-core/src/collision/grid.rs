@@ -171,6 +171,29 @@ impl UniformGrid {
         4 * (self.starts.len() + self.faces.len())
     }
 
+    /// Distance from `p` (inside box `b`) to the boundary of the block of
+    /// cells `b` overlaps, sides on the grid's own boundary excepted (no face
+    /// lies beyond those): a face listed in none of those cells is at least
+    /// this far from `p`.
+    pub fn distance_to_region_boundary(&self, b: &Aabb, p: DVec3) -> f64 {
+        let (lo, hi) = self.cell_range(b);
+        let size = DVec3::new(
+            1.0 / self.inv_cell.x,
+            1.0 / self.inv_cell.y,
+            1.0 / self.inv_cell.z,
+        );
+        let mut gap = f64::INFINITY;
+        for k in 0..3 {
+            if lo[k] > 0 {
+                gap = gap.min(p[k] - (self.bounds.min[k] + lo[k] as f64 * size[k]));
+            }
+            if hi[k] + 1 < self.dims[k] {
+                gap = gap.min(self.bounds.min[k] + (hi[k] + 1) as f64 * size[k] - p[k]);
+            }
+        }
+        gap.max(0.0)
+    }
+
     /// Calls `f` with every face listed in the cells that `b` overlaps (a face
     /// may come more than once when it spans several of them).
     #[inline]

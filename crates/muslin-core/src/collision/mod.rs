@@ -142,7 +142,9 @@ impl CollisionObject {
     }
 
     /// Tests the trajectory `p0 → p1` against the faces near it and returns
-    /// the earliest hit. `hint` is the particle's contact of the last step.
+    /// the earliest hit, with a lower bound of the distance from `p1` to
+    /// every face of the object when there is none (0 when unknown). `hint`
+    /// is the particle's contact of the last step.
     pub fn detect(
         &self,
         object: u32,
@@ -150,20 +152,26 @@ impl CollisionObject {
         p1: DVec3,
         thickness: f64,
         hint: Option<Contact>,
-    ) -> Option<ObjectHit> {
+    ) -> (Option<ObjectHit>, f64) {
         let seg = Aabb::from_points([p0, p1]).inflated(thickness);
         if !seg.overlaps(&self.bounds.inflated(thickness)) {
-            return None; // the paper's bounding-box cull
+            // The paper's bounding-box cull.
+            let gap = (self.bounds.min - p1)
+                .max(p1 - self.bounds.max)
+                .max(DVec3::ZERO);
+            return (None, gap.length());
         }
         let mut best: Option<ObjectHit> = None;
+        let mut clearance = f64::INFINITY;
         let mut test = |f: u32| {
+            let face = &self.faces[f as usize];
+            // The plane is never farther than the triangle.
+            clearance = clearance.min(face.plane_distance(p1).abs());
             let side_hint = match hint {
                 Some(c) if c.object == object && c.face == f => c.side,
                 _ => 0.0,
             };
-            if let Some(hit) =
-                ccd_segment_face(&self.faces[f as usize], p0, p1, thickness, side_hint)
-            {
+            if let Some(hit) = ccd_segment_face(face, p0, p1, thickness, side_hint) {
                 let better = match &best {
                     None => true,
                     Some(b) => hit.t < b.hit.t || (hit.t == b.hit.t && f < b.contact.face),
@@ -189,11 +197,13 @@ impl CollisionObject {
                 for &f in self.adjacent_faces(c.face) {
                     test(f);
                 }
-                return best;
+                return (best, 0.0);
             }
         }
         self.grid.for_each_face_near(&seg, &mut test);
-        best
+        // Faces listed in none of the visited cells lie outside them.
+        let outside = self.grid.distance_to_region_boundary(&seg, p1);
+        (best, clearance.min(outside))
     }
 
     /// Is `p` inside this closed object? Parity of the crossings of a ray

@@ -4,7 +4,7 @@
 use crate::mesh::Aabb;
 use glam::DVec3;
 
-/// A triangle packed for the inner collision loop: 20 f64 = 160 bytes.
+/// A triangle packed for the inner collision loop: 21 f64 = 168 bytes.
 #[derive(Clone, Copy, Debug)]
 pub struct PackedFace {
     /// First vertex [m].
@@ -22,6 +22,9 @@ pub struct PackedFace {
     /// Bounding sphere: centre [m] and radius [m].
     pub center: DVec3,
     pub radius: f64,
+    /// Shortest altitude [m]: a point whose barycentric coordinate is −β
+    /// lies at least β × this outside the triangle, in its plane.
+    pub min_altitude: f64,
 }
 
 impl PackedFace {
@@ -33,9 +36,12 @@ impl PackedFace {
             .length()
             .max((b - center).length())
             .max((c - center).length());
+        let twice_area = e1.cross(e2).length();
+        let longest = d00.max(d11).max((c - b).length_squared()).sqrt();
         PackedFace {
             center,
             radius,
+            min_altitude: twice_area / longest.max(1e-300),
             a,
             e1,
             e2,
