@@ -8,6 +8,7 @@ pub mod fabric;
 pub mod forces;
 pub mod mesh;
 pub mod model;
+pub mod pattern;
 pub mod piece;
 pub mod shapes;
 pub mod sim;

@@ -300,24 +300,21 @@ pub fn sample_ring(ring: &[DVec2], spacing: f64) -> Vec<DVec2> {
     out
 }
 
+/// How many points [`sample_ring`] makes (as f64: unbounded for a forged
+/// spacing or size).
+fn ring_sample_count(ring: &[DVec2], spacing: f64) -> f64 {
+    let n = ring.len();
+    (0..n)
+        .map(|i| ((ring[(i + 1) % n] - ring[i]).length() / spacing).round().max(1.0))
+        .sum()
+}
+
 /// Meshes a contour at the given spacing [m] (see the module doc).
 pub fn mesh_contour(contour: &Contour, spacing: f64) -> Result<PieceMesh, ContourError> {
     if !(spacing.is_finite() && spacing > 0.0) {
         return Err(ContourError::BadSpacing(spacing));
     }
     contour.validate()?;
-    let mut rest: Vec<DVec2> = Vec::new();
-    let mut edges: Vec<[usize; 2]> = Vec::new();
-    let mut boundary = Vec::new();
-    for ring in std::iter::once(&contour.outer).chain(contour.holes.iter()) {
-        let samples = sample_ring(ring, spacing);
-        let start = rest.len();
-        for k in 0..samples.len() {
-            edges.push([start + k, start + (k + 1) % samples.len()]);
-            boundary.push((start + k) as u32);
-        }
-        rest.extend(samples);
-    }
     // Interior lattice: the step is the spacing adjusted so the bounding box
     // holds a whole number of steps (a rectangle's lattice then meets its
     // contour samples exactly).
@@ -330,15 +327,34 @@ pub fn mesh_contour(contour: &Contour, spacing: f64) -> Result<PieceMesh, Contou
         .iter()
         .fold(DVec2::splat(f64::NEG_INFINITY), |m, p| m.max(*p));
     let size = hi - lo;
-    let nx = (size.x / spacing).round().max(1.0) as usize;
-    let ny = (size.y / spacing).round().max(1.0) as usize;
-    let estimate = (nx + 1) * (ny + 1);
-    if estimate > MAX_PIECE_PARTICLES {
+    let nx = (size.x / spacing).round().max(1.0);
+    let ny = (size.y / spacing).round().max(1.0);
+    // Counted before anything is allocated, contour samples included, in f64
+    // so that a huge size or tiny spacing saturates instead of overflowing.
+    let samples: f64 = std::iter::once(&contour.outer)
+        .chain(contour.holes.iter())
+        .map(|ring| ring_sample_count(ring, spacing))
+        .sum();
+    let estimate = (nx + 1.0) * (ny + 1.0) + samples;
+    if !(estimate <= MAX_PIECE_PARTICLES as f64) {
         return Err(ContourError::TooManyParticles {
             spacing,
-            count: estimate,
+            count: estimate.min(usize::MAX as f64) as usize,
             limit: MAX_PIECE_PARTICLES,
         });
+    }
+    let (nx, ny) = (nx as usize, ny as usize);
+    let mut rest: Vec<DVec2> = Vec::new();
+    let mut edges: Vec<[usize; 2]> = Vec::new();
+    let mut boundary = Vec::new();
+    for ring in std::iter::once(&contour.outer).chain(contour.holes.iter()) {
+        let samples = sample_ring(ring, spacing);
+        let start = rest.len();
+        for k in 0..samples.len() {
+            edges.push([start + k, start + (k + 1) % samples.len()]);
+            boundary.push((start + k) as u32);
+        }
+        rest.extend(samples);
     }
     let step = DVec2::new(size.x / nx as f64, size.y / ny as f64);
     let min_gap = 0.5 * step.min_element();

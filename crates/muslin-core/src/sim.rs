@@ -29,10 +29,28 @@ impl Default for SettleCriterion {
 }
 
 /// Why a run stopped early.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct BlowUp {
     pub step: u64,
     pub reason: String,
+    /// The particles moving fastest when it was detected (index, speed
+    /// [m/s], position [m]), worst first.
+    pub worst_particles: Vec<(usize, f64, [f64; 3])>,
+}
+
+/// Everything a run needs to continue exactly where it stopped: the state
+/// and the run's counters. Resuming from it gives the same bits as never
+/// stopping (tested).
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct Checkpoint {
+    pub state: State,
+    pub dt: f64,
+    pub stage_seconds: [f64; 4],
+    pub wall_seconds: f64,
+    pub calm_time: f64,
+    pub max_contacts: usize,
+    pub corrected_total: u64,
+    pub last: StepReport,
 }
 
 /// A model with its state, stepped by the leapfrog solver.
@@ -75,6 +93,100 @@ impl Simulation {
         }
     }
 
+    /// The run so far, to continue later with [`Simulation::restore`].
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            state: self.state.clone(),
+            dt: self.dt,
+            stage_seconds: self.stage_seconds,
+            wall_seconds: self.wall_seconds,
+            calm_time: self.calm_time,
+            max_contacts: self.max_contacts,
+            corrected_total: self.corrected_total,
+            last: self.last,
+        }
+    }
+
+    /// Continues from a checkpoint of a run of the same model; fails when the
+    /// checkpoint's particle count is not the model's.
+    pub fn restore(&mut self, c: Checkpoint) -> Result<(), String> {
+        let n = self.model.particle_count();
+        let s = &c.state;
+        let lengths = [
+            s.positions.len(),
+            s.positions_prev.len(),
+            s.velocities.len(),
+            s.contacts.len(),
+            s.last_contacts.len(),
+            s.contact_forces.len(),
+        ];
+        if lengths.iter().any(|&l| l != n) {
+            return Err(format!(
+                "the checkpoint holds {} particles, the scene has {n}: it belongs to another scene",
+                s.positions.len()
+            ));
+        }
+        let faces = |o: u32| self.model.objects.get(o as usize).map(|o| o.faces.len());
+        let valid = |c: &Option<crate::collision::Contact>| match c {
+            None => true,
+            Some(c) => faces(c.object).is_some_and(|f| (c.face as usize) < f),
+        };
+        if !s.contacts.iter().chain(&s.last_contacts).all(valid) {
+            return Err("the checkpoint names object faces the scene does not have".into());
+        }
+        self.state = c.state;
+        self.dt = c.dt;
+        self.stage_seconds = c.stage_seconds;
+        self.wall_seconds = c.wall_seconds;
+        self.calm_time = c.calm_time;
+        self.max_contacts = c.max_contacts;
+        self.corrected_total = c.corrected_total;
+        self.last = c.last;
+        self.blow_up = None;
+        Ok(())
+    }
+
+    /// The fastest particles (index, speed, position), at most `count`.
+    fn worst_particles(&self, count: usize) -> Vec<(usize, f64, [f64; 3])> {
+        let mut speeds: Vec<(usize, f64)> = self
+            .state
+            .velocities
+            .iter()
+            .map(|v| {
+                if v.is_finite() {
+                    v.length()
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .enumerate()
+            .collect();
+        speeds.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        speeds
+            .into_iter()
+            .take(count)
+            .map(|(i, v)| (i, v, self.state.positions[i].to_array()))
+            .collect()
+    }
+
+    /// Why a run probably blew up, in words a user can act on.
+    fn likely_cause(&self) -> String {
+        let estimate = self.model.stable_step_estimate();
+        if self.dt > estimate {
+            format!(
+                "the step {:.3e} s is above the stable estimate {estimate:.3e} s for this \
+                 fabric's stiffness and particle mass: use a smaller dt or a softer fabric",
+                self.dt
+            )
+        } else {
+            format!(
+                "the step {:.3e} s is within the stable estimate {estimate:.3e} s; look at the \
+                 worst particles (pinned neighbours, a piece placed inside an object)",
+                self.dt
+            )
+        }
+    }
+
     /// One step; returns its report. Does nothing after a blow-up.
     pub fn step(&mut self) -> StepReport {
         if self.blow_up.is_some() {
@@ -87,23 +199,28 @@ impl Simulation {
             *total += s;
         }
         if !r.finite {
+            // The solver undid the step; the state is the last good one.
             self.blow_up = Some(BlowUp {
-                step: self.state.step,
-                reason: "a force or position became NaN or infinite; the step is too large \
-                         for the stiffness (see stable_dt_estimate_s)"
-                    .into(),
+                step: self.state.step + 1,
+                reason: format!(
+                    "a force or position became NaN or infinite; {}",
+                    self.likely_cause()
+                ),
+                worst_particles: self.worst_particles(5),
             });
         } else if r.max_speed > RUNAWAY_SPEED {
+            let worst = self.worst_particles(5);
             // Undo the step: the positions it started from are the last good state.
             self.state.positions.clone_from(&self.state.positions_prev);
             self.state.velocities.fill(glam::DVec3::ZERO);
             self.blow_up = Some(BlowUp {
                 step: self.state.step,
                 reason: format!(
-                    "a particle reached {:.0} m/s (limit {RUNAWAY_SPEED} m/s); the step is \
-                     probably too large for the stiffness",
-                    r.max_speed
+                    "a particle reached {:.0} m/s (limit {RUNAWAY_SPEED} m/s); {}",
+                    r.max_speed,
+                    self.likely_cause()
                 ),
+                worst_particles: worst,
             });
         }
         self.max_contacts = self.max_contacts.max(r.contacts);
@@ -133,20 +250,34 @@ impl Simulation {
         self.is_settled()
     }
 
-    /// The step loop runs on a worker of the thread pool, so that the
-    /// parallel loops of each step start without handing the work to
-    /// another thread and waiting for it to wake.
     fn run_while(
         &mut self,
         max_steps: u64,
         until_settled: bool,
         mut progress: impl FnMut(&Simulation) + Send,
     ) {
+        self.run_control(max_steps, until_settled, |s| {
+            progress(s);
+            true
+        });
+    }
+
+    /// Steps at most `max_steps` times, until settled if asked, stopping
+    /// early on a blow-up or when `control` (called after each step)
+    /// returns false. The loop runs on a worker of the thread pool, so that
+    /// the parallel loops of each step start without handing the work to
+    /// another thread and waiting for it to wake.
+    pub fn run_control(
+        &mut self,
+        max_steps: u64,
+        until_settled: bool,
+        mut control: impl FnMut(&Simulation) -> bool + Send,
+    ) {
         rayon::scope(|_| {
             for _ in 0..max_steps {
                 self.step();
-                progress(self);
-                if self.blow_up.is_some() || (until_settled && self.is_settled()) {
+                let go_on = control(self);
+                if !go_on || self.blow_up.is_some() || (until_settled && self.is_settled()) {
                     break;
                 }
             }
@@ -225,6 +356,7 @@ impl Simulation {
                 .iter()
                 .map(|p| p.y)
                 .fold(f64::INFINITY, f64::min),
+            state_hash: format!("{:016x}", self.state.hash()),
             blow_up: self.blow_up.clone(),
         }
     }
@@ -292,5 +424,8 @@ pub struct RunReport {
     pub max_speed: f64,
     pub kinetic_energy_j: f64,
     pub lowest_y_m: f64,
+    /// FNV-1a of the final positions' and velocities' bits (hex): equal
+    /// hashes, equal results (e.g. a resumed run and its uninterrupted twin).
+    pub state_hash: String,
     pub blow_up: Option<BlowUp>,
 }

@@ -30,7 +30,7 @@ use std::time::Instant;
 pub const STAGES: [&str; 4] = ["forces", "integration", "collision_detection", "correction"];
 
 /// What one step did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepReport {
     /// Particles resting or sliding on a face after the step.
     pub contacts: usize,
@@ -333,7 +333,7 @@ fn detect_all(
         let (hit, c) = object.detect(k as u32, p0, p1, thickness, hint);
         clearance = clearance.min(c);
         if let Some(h) = hit {
-            if best.is_none_or(|b| h.hit.t < b.hit.t) {
+            if best.is_none_or(|b| h.precedes(&b, p1)) {
                 best = Some(h);
             }
         }

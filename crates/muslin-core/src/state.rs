@@ -5,7 +5,7 @@ use crate::model::Model;
 use glam::DVec3;
 
 /// The simulation state, structure of arrays, one entry per particle.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Positions [m], shape (particle_count,).
     pub positions: Vec<DVec3>,

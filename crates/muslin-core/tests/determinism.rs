@@ -52,3 +52,38 @@ fn state_hash_is_the_same_for_1_2_3_and_4_threads() {
         println!("state hash {reference:#x}");
     }
 }
+
+#[test]
+fn a_restored_checkpoint_continues_to_the_same_bits() {
+    let build = || {
+        let mut piece = Piece::new("cloth", Contour::rectangle(0.6, 0.6), 0.02);
+        piece.placement = Placement::horizontal(DVec3::new(-0.3, 0.3, 0.3));
+        let model = ModelBuilder::new(Fabric::default())
+            .piece(piece)
+            .object("sphere", shapes::uv_sphere(0.25, 48, 33))
+            .build()
+            .unwrap();
+        let dt = model.stable_step_estimate();
+        Simulation::new(model, dt)
+    };
+    let mut straight = build();
+    straight.run(300, |_| {});
+    let mut first = build();
+    first.run(170, |_| {});
+    let saved = first.checkpoint();
+    drop(first);
+    // Resume on another thread count, too.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let resumed = pool.install(|| {
+        let mut sim = build();
+        sim.restore(saved).unwrap();
+        sim.run(130, |_| {});
+        sim
+    });
+    assert_eq!(resumed.state.step, 300);
+    assert_eq!(resumed.state.hash(), straight.state.hash());
+    assert_eq!(resumed.report().settled, straight.report().settled);
+}

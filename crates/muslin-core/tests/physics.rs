@@ -288,3 +288,69 @@ fn energy_does_not_grow_without_input() {
         "energy rose from {e0} J to {highest} J (fall energy {scale} J)"
     );
 }
+
+#[test]
+fn cloth_over_two_objects_touches_both_and_enters_neither() {
+    let fabric = Fabric {
+        thickness: 0.004,
+        ..Fabric::default()
+    };
+    let left = shapes::box_mesh(DVec3::new(0.2, 0.3, 0.4), DVec3::new(-0.2, 0.0, 0.0));
+    let right = shapes::uv_sphere(0.15, 32, 21);
+    let mut right = right;
+    right.transform(1.0, DQuat::IDENTITY, DVec3::new(0.2, 0.0, 0.0));
+    let model = ModelBuilder::new(fabric)
+        .piece(square(0.8, 0.025, DVec3::new(0.0, 0.2, 0.0)))
+        .object("box", left)
+        .object("ball", right)
+        .build()
+        .unwrap();
+    let dt = model.stable_step_estimate();
+    let mut sim = Simulation::new(model, dt);
+    sim.run((1.0 / dt) as u64, |_| {});
+    assert!(sim.blow_up.is_none());
+    assert_eq!(sim.penetrations(), 0);
+    for object in 0..2u32 {
+        let touching = sim
+            .state
+            .contacts
+            .iter()
+            .flatten()
+            .filter(|c| c.object == object)
+            .count();
+        assert!(touching > 20, "object {object} has {touching} contacts");
+    }
+}
+
+/// Symptom: particles resting near the UV sphere's pole sat 4.4 mm from the
+/// surface with a 5 mm thickness. Expectation: every particle stays at least
+/// the thickness away, every step. Cause: after a push out of one face's
+/// layer, the re-test found that same face first (ties broken by face
+/// index) and stopped, though the particle was still inside a neighbour's
+/// layer; hits at the same t now go deepest first.
+#[test]
+fn regression_particle_pushed_out_of_one_face_stays_in_a_neighbours_layer() {
+    let fabric = Fabric {
+        thickness: 0.005,
+        ..Fabric::default()
+    };
+    let sphere = shapes::uv_sphere(0.25, 48, 33);
+    let model = ModelBuilder::new(fabric)
+        .piece(square(0.8, 0.025, DVec3::new(0.0, 0.3, 0.0)))
+        .object("sphere", sphere)
+        .build()
+        .unwrap();
+    let dt = model.stable_step_estimate();
+    let mut sim = Simulation::new(model, dt);
+    for _ in 0..(0.4 / dt) as u64 {
+        sim.step();
+        for (i, &p) in sim.state.positions.iter().enumerate() {
+            let d = nearest_distance(&sim, p);
+            assert!(
+                d >= 0.999 * 0.005,
+                "step {}: particle {i} is {d} m from the sphere",
+                sim.state.step
+            );
+        }
+    }
+}

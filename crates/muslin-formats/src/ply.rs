@@ -520,6 +520,11 @@ fn read_body(
 ) -> Result<(), FormatError> {
     let mut corners: Vec<u32> = Vec::new();
     for (e, element) in elements.iter().enumerate() {
+        if element.properties.is_empty() {
+            // Its entries hold no bytes: nothing to read, however large the
+            // declared count (looping over it would hang on a forged one).
+            continue;
+        }
         for index in 0..element.count {
             let fail = |values: &dyn Values, m: String| {
                 FormatError::at(

@@ -19,6 +19,7 @@ use muslin_core::{
     Contour, Fabric, GridSpec, ModelBuilder, ModelError, Piece, Pins, Placement, SettleCriterion,
     TriMesh,
 };
+use muslin_core::piece::MAX_PIECE_PARTICLES;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
@@ -35,7 +36,17 @@ pub const DEFAULT_MAX_STEPS: u64 = 10_000;
 
 /// Reads and checks a scene file; object files are resolved from its folder.
 pub fn read_scene(path: &Path) -> Result<BuiltScene, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        FormatError::at_line(
+            path,
+            line,
+            format!("expected UTF-8 text, found byte 0x{:02x}", bytes[at]),
+        )
+    })?;
     let base = path.parent().unwrap_or(Path::new(""));
     parse_scene(&text, base, path)
 }
@@ -482,6 +493,12 @@ impl ObjectSpec {
             euler_deg(self.rotation),
             DVec3::from_array(self.position),
         );
+        if let Some(p) = mesh.positions.iter().find(|p| !p.is_finite()) {
+            return Err(err(format!(
+                "scale {scale} and position {:?} put a vertex at {p}; expected finite coordinates",
+                self.position
+            )));
+        }
         let name = match self.name {
             Some(name) => {
                 if taken.contains(&name) {
@@ -603,9 +620,9 @@ impl PieceSpec {
                         c.radius
                     )));
                 }
-                if c.segments < 3 {
+                if !(3..=MAX_PIECE_PARTICLES).contains(&c.segments) {
                     return Err(err(format!(
-                        "circle needs at least 3 segments, got {}",
+                        "circle needs from 3 to {MAX_PIECE_PARTICLES} segments, got {}",
                         c.segments
                     )));
                 }

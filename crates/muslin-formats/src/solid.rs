@@ -321,10 +321,32 @@ fn finish(
         opts.up.rotation_to_y_up(),
         DVec3::ZERO,
     );
+    // Coordinates near the f64 limit (±1.8e308) can overflow in the rotation.
+    if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+        return Err(FormatError::at_element(
+            name,
+            "vertex",
+            i,
+            format!(
+                "expected coordinates that stay finite in metres, +Y up, found {} (counted from 0; coordinates too close to the f64 limit)",
+                mesh.positions[i]
+            ),
+        ));
+    }
     // A triangle is degenerate below (1e-9 · diagonal)² [m²]: relative, so it
     // drops only true zero-area slivers at any object size.
     let diagonal = mesh.bounds().size().length();
     let min_area = (1e-9 * diagonal).powi(2);
+    if !min_area.is_finite() {
+        // Past 1.3e163 m the threshold overflows and every triangle would be
+        // dropped as degenerate: say what is wrong instead.
+        return Err(FormatError::whole(
+            name,
+            format!(
+                "expected an object less than 1e160 m across, found a bounding box diagonal of {diagonal:e} m"
+            ),
+        ));
+    }
     let before = mesh.triangles.len();
     let degenerate_dropped = mesh.remove_degenerate(min_area);
     if mesh.triangles.is_empty() {

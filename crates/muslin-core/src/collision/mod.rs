@@ -35,7 +35,7 @@ pub struct CollisionObject {
 }
 
 /// A particle's contact with a face of an object.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Contact {
     pub object: u32,
     pub face: u32,
@@ -48,6 +48,27 @@ pub struct Contact {
 pub struct ObjectHit {
     pub contact: Contact,
     pub hit: FaceHit,
+}
+
+impl ObjectHit {
+    /// Which of two hits of one trajectory ending at `end` to correct first:
+    /// the earlier; among particles found inside the thickness layer (same
+    /// t), the face it is deepest in — pushing out of the nearest face first
+    /// leaves it clear of the others on convex parts (a tie by index would
+    /// leave it in the layer of a neighbour); then the lower object, face.
+    pub fn precedes(&self, other: &ObjectHit, end: DVec3) -> bool {
+        if self.hit.t != other.hit.t {
+            return self.hit.t < other.hit.t;
+        }
+        let (a, b) = (
+            (end - self.hit.point).length_squared(),
+            (end - other.hit.point).length_squared(),
+        );
+        if a != b {
+            return a < b;
+        }
+        (self.contact.object, self.contact.face) < (other.contact.object, other.contact.face)
+    }
 }
 
 impl CollisionObject {
@@ -172,19 +193,17 @@ impl CollisionObject {
                 _ => 0.0,
             };
             if let Some(hit) = ccd_segment_face(face, p0, p1, thickness, side_hint) {
-                let better = match &best {
-                    None => true,
-                    Some(b) => hit.t < b.hit.t || (hit.t == b.hit.t && f < b.contact.face),
+                let candidate = ObjectHit {
+                    contact: Contact {
+                        object,
+                        face: f,
+                        side: hit.side,
+                    },
+                    hit,
                 };
+                let better = best.as_ref().is_none_or(|b| candidate.precedes(b, p1));
                 if better {
-                    best = Some(ObjectHit {
-                        contact: Contact {
-                            object,
-                            face: f,
-                            side: hit.side,
-                        },
-                        hit,
-                    });
+                    best = Some(candidate);
                 }
             }
         };
