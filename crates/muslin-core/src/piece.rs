@@ -305,7 +305,11 @@ pub fn sample_ring(ring: &[DVec2], spacing: f64) -> Vec<DVec2> {
 fn ring_sample_count(ring: &[DVec2], spacing: f64) -> f64 {
     let n = ring.len();
     (0..n)
-        .map(|i| ((ring[(i + 1) % n] - ring[i]).length() / spacing).round().max(1.0))
+        .map(|i| {
+            ((ring[(i + 1) % n] - ring[i]).length() / spacing)
+                .round()
+                .max(1.0)
+        })
         .sum()
 }
 
@@ -397,6 +401,10 @@ pub fn mesh_contour(contour: &Contour, spacing: f64) -> Result<PieceMesh, Contou
         }
         triangles.push(t);
     }
+    // In particle order, so the force loops walk memory forwards (the
+    // triangulation's own order is scattered: 100 000-particle pieces ran
+    // their forces several times slower).
+    triangles.sort_unstable_by_key(|t| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2])));
     Ok(PieceMesh {
         rest,
         triangles,

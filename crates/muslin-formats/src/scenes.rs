@@ -112,21 +112,31 @@ pub fn drop_over(mesh: &TriMesh, size: f64, particles: usize, clearance: f64) ->
     square("cloth", size, spacing, center)
 }
 
-/// `muslin demo`: a 1.4 m square of fabric dropped over the built-in dress
-/// form (EU 38, 4 800 faces). No files needed.
+/// `muslin demo`: a 1 m square of fabric dropped over the built-in dress
+/// form (EU 38, 4 800 faces). No files needed. The fabric is firmer and more
+/// damped than [`scene_fabric`] so the drape rests on the shoulders and bust
+/// (at 10 N/m a 1.4 m square hung from the neck stub at 77 % strain and
+/// swung below the form for seconds).
 pub fn demo() -> BuiltScene {
     let form = shapes::dress_form(&DressFormMeasurements::default(), 4800);
-    let piece = drop_over(&form, 1.4, 4900, 0.05);
-    let builder = ModelBuilder::new(scene_fabric())
+    let piece = drop_over(&form, 1.0, 2601, 0.05);
+    let fabric = Fabric {
+        stretch_warp: 25.0,
+        stretch_weft: 25.0,
+        shear: 6.0,
+        damping: 1.0,
+        ..scene_fabric()
+    };
+    let builder = ModelBuilder::new(fabric)
         .piece(piece)
         .object("dress_form", form);
     BuiltScene {
         name: "demo".into(),
         dt: stable_dt(&builder),
         builder,
-        plan: StepPlan::UntilSettled { max_steps: 3000 },
+        plan: StepPlan::UntilSettled { max_steps: 3500 },
         settle: SettleCriterion::default(),
-        frames_every: 20,
+        frames_every: 25,
         imports: Vec::new(),
     }
 }
