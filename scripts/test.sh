@@ -1,12 +1,27 @@
 #!/usr/bin/env bash
-# The one test command (README): format, lint with warnings as errors, and
-# every test, from a clean clone. Needs only a Rust toolchain (rustup).
+# The one test command (README): installs what the tests need on a fresh
+# machine, then format, lint with warnings as errors, the viewer's build and
+# type check, and every test. Needs a Rust toolchain (rustup) and Node.js.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
+# Headless Chromium for the viewer's browser test (Debian package).
+if ! command -v chromium >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "== installing chromium (viewer test)"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+  else
+    echo "warning: chromium not found and cannot be installed here; the browser test will be skipped" >&2
+  fi
+fi
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets --release -- -D warnings
+if command -v npm >/dev/null 2>&1; then
+  echo "== viewer: npm ci, build, type check; the committed page must be the built one"
+  (cd viewer && npm ci --no-audit --no-fund --loglevel=error && npm run build --silent && npm test --silent)
+  git diff --exit-code -- viewer/dist/index.html
+fi
 echo "== cargo test"
 cargo test --workspace --release

@@ -9,6 +9,7 @@ mod commands;
 mod error;
 mod output;
 mod progress;
+mod render;
 
 pub use error::CliError;
 
@@ -28,6 +29,10 @@ struct Cli {
     /// Print nothing but errors (no progress, no summary).
     #[arg(long, short, global = true)]
     quiet: bool,
+    /// Save the run's state every N steps to DIR/checkpoint.bin, so that
+    /// `muslin resume DIR` can continue it after a kill (0: only on Ctrl-C).
+    #[arg(long, global = true, value_name = "N", default_value_t = 0)]
+    checkpoint_every: u64,
     #[command(subcommand)]
     command: Command,
 }
@@ -42,6 +47,13 @@ enum Command {
     Demo(commands::demo::DemoArgs),
     /// Benchmark the built-in scenes.
     Bench(bench::BenchArgs),
+    /// Continue a stopped run from DIR/checkpoint.bin, to the same result as
+    /// if it had never stopped.
+    Resume(commands::resume::ResumeArgs),
+    /// Serve an output folder's viewer page (DIR/index.html) on 127.0.0.1.
+    View(commands::view::ViewArgs),
+    /// Render a picture of an output folder without GPU or browser.
+    Render(commands::render::RenderArgs),
 }
 
 fn main() {
@@ -50,6 +62,7 @@ fn main() {
 
 fn run_cli() -> i32 {
     install_panic_message();
+    commands::resume::install_interrupt_handler();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -63,13 +76,37 @@ fn run_cli() -> i32 {
             };
         }
     };
-    match dispatch(&cli) {
+    let result = match &cli.command {
+        Command::Resume(args) => resume(args),
+        _ => {
+            commands::resume::configure(cli.checkpoint_every, std::env::args().skip(1).collect());
+            dispatch(&cli)
+        }
+    };
+    match result {
         Ok(()) => error::exit::OK,
         Err(e) => {
             let _ = writeln!(std::io::stderr(), "error: {e}");
             e.code
         }
     }
+}
+
+/// Runs the stopped run's own command line again, from its checkpoint.
+fn resume(args: &commands::resume::ResumeArgs) -> Result<(), CliError> {
+    let argv = commands::resume::prepare(args)?;
+    let original =
+        Cli::try_parse_from(std::iter::once("muslin".to_string()).chain(argv.iter().cloned()))
+            .map_err(|e| {
+                CliError::input(format!("the checkpoint's command line is not valid: {e}"))
+            })?;
+    if matches!(original.command, Command::Resume(_)) {
+        return Err(CliError::input(
+            "the checkpoint's command line is itself a resume",
+        ));
+    }
+    commands::resume::configure(original.checkpoint_every, argv);
+    dispatch(&original)
 }
 
 fn dispatch(cli: &Cli) -> Result<(), CliError> {
@@ -84,6 +121,9 @@ fn dispatch(cli: &Cli) -> Result<(), CliError> {
         Command::Drop(args) => commands::drop::run(args, cli.quiet),
         Command::Demo(args) => commands::demo::run(args, cli.quiet),
         Command::Bench(args) => bench::run(args),
+        Command::Resume(args) => resume(args),
+        Command::View(args) => commands::view::run(args, cli.quiet),
+        Command::Render(args) => commands::render::run(args, cli.quiet),
     }
 }
 

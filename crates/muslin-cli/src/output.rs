@@ -73,6 +73,22 @@ impl FrameWriter {
         }
     }
 
+    /// The frames saved so far: (file, step, time [s]), for a checkpoint.
+    pub fn saved(&self) -> Vec<(String, u64, f64)> {
+        self.frames
+            .iter()
+            .map(|f| (f.file.clone(), f.step, f.time_s))
+            .collect()
+    }
+
+    /// Continues a resumed run's frame list.
+    pub fn restore(&mut self, frames: Vec<(String, u64, f64)>) {
+        self.frames = frames
+            .into_iter()
+            .map(|(file, step, time_s)| Frame { file, step, time_s })
+            .collect();
+    }
+
     pub fn after_step(&mut self, sim: &Simulation) {
         let step = sim.state.step;
         if self.every == 0 || step % self.every != 0 || self.error.is_some() {
@@ -198,5 +214,7 @@ pub fn write_results(
         .map_err(|e| CliError::failure(format!("report.json: {e}")))?;
     json.push(b'\n');
     write_atomic_bytes(&dir.join("report.json"), &json).map_err(CliError::output)?;
+    // The viewer page and preview.png, from the files above (docs/viewer.md).
+    crate::render::write_run_views(dir, scene, sim)?;
     Ok((report, outputs))
 }

@@ -3,7 +3,10 @@
 
 pub mod demo;
 pub mod drop;
+pub mod render;
+pub mod resume;
 pub mod run;
+pub mod view;
 
 use crate::error::{exit, CliError};
 use crate::output::{self, FrameWriter};
@@ -18,6 +21,12 @@ pub struct Common {
     pub out: PathBuf,
     pub quiet: bool,
 }
+
+/// The checkpoint file in an output folder.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
+/// Exit code of a run stopped by SIGINT (128 + 2, the shell's convention).
+pub const INTERRUPTED_EXIT: i32 = 130;
 
 /// What a finished run produced.
 pub struct Outcome {
@@ -43,25 +52,54 @@ pub fn simulate(
     let mut sim = Simulation::new(model, scene.dt);
     sim.settle = scene.settle;
     let mut frames = FrameWriter::new(&common.out, scene.frames_every);
-    match scene.plan {
-        StepPlan::Fixed(n) => {
-            let mut progress = Progress::new(common.quiet, Some(n), n);
-            sim.run(n, |s| {
-                progress.update(s);
-                frames.after_step(s);
-            });
-            progress.finish();
+    let (planned, until_settled) = match scene.plan {
+        StepPlan::Fixed(n) => (n, false),
+        StepPlan::UntilSettled { max_steps } => (max_steps, true),
+    };
+    let checkpoint_path = common.out.join(CHECKPOINT);
+    if let Some(file) = resume::take() {
+        sim.restore(file.checkpoint)
+            .map_err(|e| CliError::input(format!("{}: {e}", checkpoint_path.display())))?;
+        frames.restore(file.frames);
+    }
+    let every = resume::checkpoint_every();
+    let save = |sim: &Simulation, frames: &FrameWriter| {
+        resume::save(&checkpoint_path, sim, frames, planned).map_err(CliError::output)
+    };
+    let mut progress = Progress::new(common.quiet, (!until_settled).then_some(planned), planned);
+    let mut save_error = None;
+    let remaining = planned.saturating_sub(sim.state.step);
+    sim.run_control(remaining, until_settled, |s| {
+        progress.update(s);
+        frames.after_step(s);
+        if every > 0 && s.state.step % every == 0 && save_error.is_none() {
+            save_error = save(s, &frames).err();
         }
-        StepPlan::UntilSettled { max_steps } => {
-            let mut progress = Progress::new(common.quiet, None, max_steps);
-            sim.run_until_settled(max_steps, |s| {
-                progress.update(s);
-                frames.after_step(s);
-            });
-            progress.finish();
-        }
+        !resume::interrupted()
+    });
+    progress.finish();
+    if let Some(e) = save_error {
+        return Err(e);
+    }
+    let interrupted = resume::interrupted() && sim.blow_up.is_none();
+    if interrupted {
+        save(&sim, &frames)?;
+    } else if checkpoint_path.exists() {
+        // Finished: nothing left to resume.
+        let _ = std::fs::remove_file(&checkpoint_path);
     }
     let (report, outputs) = output::write_results(&common.out, scene, &sim, frames)?;
+    if interrupted {
+        return Err(CliError {
+            message: format!(
+                "interrupted at step {}: the state is saved in {}; continue with `muslin resume {}`",
+                sim.state.step,
+                checkpoint_path.display(),
+                common.out.display()
+            ),
+            code: INTERRUPTED_EXIT,
+        });
+    }
     Ok(Outcome {
         report,
         outputs,

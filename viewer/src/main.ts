@@ -1,0 +1,469 @@
+// The muslin viewer: the object (grey) and the garment of one run, orbit /
+// zoom / pan, Front / Side / Back, playback of the recorded frames, and the
+// colour modes fabric, strain, contact and seams. The test and benchmark
+// hooks are `window.muslin` and `window.muslinReady` (docs/viewer.md).
+
+import * as THREE from "three";
+import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { BODY, PIECES, SEAM_CLOSED, SEAM_FABRIC, SEAM_OPEN, niceCeil, ramp, rampCss } from "./colors";
+import { decodeFrames, float32, framePositions, uint32, type Frames, type RunData, type Seam } from "./data";
+
+type Mode = "fabric" | "strain" | "contact" | "seams";
+type View = "front" | "side" | "back";
+const MODES: Mode[] = ["fabric", "strain", "contact", "seams"];
+const VIEWS: View[] = ["front", "side", "back"];
+
+declare global {
+  interface Window {
+    muslin?: Api;
+    muslinReady?: boolean;
+    /** Milliseconds from navigation start to the first rendered scene. */
+    muslinLoadMs?: number;
+  }
+}
+
+interface Api {
+  setMode(mode: Mode): void;
+  setView(view: View): void;
+  setFrame(i: number): void;
+  frameCount(): number;
+  play(): void;
+  pause(): void;
+  /** Screen box of the garment in CSS pixels of the page, and of the canvas. */
+  garmentBox(): { x0: number; y0: number; x1: number; y1: number; canvas: DOMRect };
+  /** Plays one recorded frame per displayed frame for `seconds`; the display rate. */
+  benchPlay(seconds: number): Promise<{ fps: number; shown: number }>;
+}
+
+const $ = (id: string) => document.getElementById(id) as HTMLElement;
+
+function fmt(v: unknown, digits = 3): string {
+  if (typeof v === "number") return Number.isInteger(v) ? String(v) : v.toFixed(digits);
+  if (v === null || v === undefined) return "—";
+  return String(v);
+}
+
+function esc(s: string): string {
+  return s.replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[c] as string);
+}
+
+async function main(): Promise<void> {
+  const raw = ($("muslin-data").textContent ?? "null").trim();
+  const data = JSON.parse(raw) as RunData | null;
+  if (!data) {
+    $("panel").innerHTML =
+      "<h2>muslin viewer</h2><p>No run data: this is the empty viewer page. Every muslin run writes DIR/index.html with its data.</p>";
+    window.muslinReady = true;
+    return;
+  }
+  const [finalPositions, triangles] = await Promise.all([float32(data.cloth.positions), uint32(data.cloth.triangles)]);
+  const restEdges = data.cloth.rest_edges ? await float32(data.cloth.rest_edges) : null;
+  const pressure = data.cloth.contact_pressure ? await float32(data.cloth.contact_pressure) : null;
+  const frames: Frames | null = data.frames ? await decodeFrames(data.frames) : null;
+  const n = finalPositions.length / 3;
+  const t = triangles.length / 3;
+
+  // Timeline: the recorded frames, then the final state.
+  const report = data.report ?? {};
+  const finalStep = typeof report.steps === "number" ? report.steps : null;
+  const frameCount = (frames?.count ?? 0) + 1;
+  const isFinal = (i: number) => i === frameCount - 1;
+
+  // --- scene -------------------------------------------------------------
+  const stage = $("stage");
+  // Multisampling costs most where the GL is software (SwiftShader): large
+  // recordings go without it.
+  const triangleCount = data.cloth.triangles.length * 0.1875;
+  const renderer = new THREE.WebGLRenderer({ antialias: triangleCount < 40000, preserveDrawingBuffer: true });
+  renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
+  stage.prepend(renderer.domElement);
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(0xe9e9e6);
+  const camera = new THREE.PerspectiveCamera(35, 1, 0.01, 100);
+  scene.add(camera);
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8a80, 1.4));
+  const headlight = new THREE.DirectionalLight(0xffffff, 1.6);
+  headlight.position.set(0.3, 0.6, 1);
+  camera.add(headlight);
+  const controls = new OrbitControls(camera, renderer.domElement);
+  controls.enableDamping = false;
+
+  const bounds = new THREE.Box3();
+  if (data.object) {
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute("position", new THREE.BufferAttribute(await float32(data.object.positions), 3));
+    geometry.setIndex(new THREE.BufferAttribute(await uint32(data.object.triangles), 1));
+    geometry.computeVertexNormals();
+    geometry.computeBoundingBox();
+    bounds.union(geometry.boundingBox as THREE.Box3);
+    const body = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ color: BODY, side: THREE.DoubleSide }));
+    scene.add(body);
+  }
+
+  // The garment: unindexed, so every face has its own colour; normals are
+  // smooth (area-weighted vertex normals, then spread to the corners).
+  const current = new Float32Array(finalPositions);
+  const clothGeometry = new THREE.BufferGeometry();
+  const cornerPositions = new Float32Array(9 * t);
+  const cornerNormals = new Float32Array(9 * t);
+  const cornerColors = new Float32Array(9 * t);
+  const vertexNormals = new Float32Array(3 * n);
+  const positionAttr = new THREE.BufferAttribute(cornerPositions, 3);
+  const normalAttr = new THREE.BufferAttribute(cornerNormals, 3);
+  const colorAttr = new THREE.BufferAttribute(cornerColors, 3);
+  for (const a of [positionAttr, normalAttr, colorAttr]) a.setUsage(THREE.DynamicDrawUsage);
+  clothGeometry.setAttribute("position", positionAttr);
+  clothGeometry.setAttribute("normal", normalAttr);
+  clothGeometry.setAttribute("color", colorAttr);
+  const cloth = new THREE.Mesh(
+    clothGeometry,
+    new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.DoubleSide }),
+  );
+  cloth.frustumCulled = false;
+  scene.add(cloth);
+  for (let k = 0; k < 3 * n; k += 3) bounds.expandByPoint(new THREE.Vector3(current[k], current[k + 1], current[k + 2]));
+
+  const seams: Seam[] = Array.isArray(data.seams) ? data.seams : [];
+  const seamLines = new THREE.Group();
+  scene.add(seamLines);
+  function buildSeamLines(): void {
+    seamLines.clear();
+    for (const seam of seams) {
+      if (!seam.particles || seam.particles.length < 2) continue;
+      const pts = new Float32Array(seam.particles.length * 3);
+      seam.particles.forEach((p, i) => pts.set(current.subarray(3 * p, 3 * p + 3), 3 * i));
+      const g = new THREE.BufferGeometry();
+      g.setAttribute("position", new THREE.BufferAttribute(pts, 3));
+      const color = seam.closed === false ? SEAM_OPEN : SEAM_CLOSED;
+      seamLines.add(new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color, depthTest: false })));
+    }
+  }
+
+  function updateGeometry(): void {
+    vertexNormals.fill(0);
+    const p = current;
+    for (let f = 0; f < t; f++) {
+      const a = 3 * triangles[3 * f], b = 3 * triangles[3 * f + 1], c = 3 * triangles[3 * f + 2];
+      const ux = p[b] - p[a], uy = p[b + 1] - p[a + 1], uz = p[b + 2] - p[a + 2];
+      const vx = p[c] - p[a], vy = p[c + 1] - p[a + 1], vz = p[c + 2] - p[a + 2];
+      const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+      vertexNormals[a] += nx; vertexNormals[a + 1] += ny; vertexNormals[a + 2] += nz;
+      vertexNormals[b] += nx; vertexNormals[b + 1] += ny; vertexNormals[b + 2] += nz;
+      vertexNormals[c] += nx; vertexNormals[c + 1] += ny; vertexNormals[c + 2] += nz;
+    }
+    for (let k = 0; k < 3 * n; k += 3) {
+      const l = Math.hypot(vertexNormals[k], vertexNormals[k + 1], vertexNormals[k + 2]) || 1;
+      vertexNormals[k] /= l;
+      vertexNormals[k + 1] /= l;
+      vertexNormals[k + 2] /= l;
+    }
+    for (let k = 0; k < 3 * t; k++) {
+      const v = 3 * triangles[k];
+      cornerPositions[3 * k] = p[v];
+      cornerPositions[3 * k + 1] = p[v + 1];
+      cornerPositions[3 * k + 2] = p[v + 2];
+      cornerNormals[3 * k] = vertexNormals[v];
+      cornerNormals[3 * k + 1] = vertexNormals[v + 1];
+      cornerNormals[3 * k + 2] = vertexNormals[v + 2];
+    }
+    positionAttr.needsUpdate = true;
+    normalAttr.needsUpdate = true;
+    if (seamLines.children.length) buildSeamLines();
+  }
+
+  // --- colour modes ------------------------------------------------------
+  const strain = new Float32Array(t);
+  function computeStrain(p: Float32Array): void {
+    if (!restEdges) return;
+    for (let f = 0; f < t; f++) {
+      let worst = -Infinity;
+      for (let e = 0; e < 3; e++) {
+        const a = 3 * triangles[3 * f + e], b = 3 * triangles[3 * f + ((e + 1) % 3)];
+        const l = Math.hypot(p[b] - p[a], p[b + 1] - p[a + 1], p[b + 2] - p[a + 2]);
+        const rest = restEdges[3 * f + e];
+        if (rest > 0) worst = Math.max(worst, l / rest - 1);
+      }
+      strain[f] = worst === -Infinity ? 0 : worst;
+    }
+  }
+  /** Upper end of a map: the 98th percentile, rounded up to 1, 2 or 5 × 10^k. */
+  function scaleOf(values: Float32Array, floor: number): number {
+    const sorted = Float32Array.from(values).sort();
+    return niceCeil(Math.max(floor, sorted[Math.floor(0.98 * (sorted.length - 1))] ?? 0));
+  }
+  computeStrain(finalPositions);
+  const strainScale = restEdges ? scaleOf(strain, 0.02) : 1;
+  const facePressure = new Float32Array(t);
+  if (pressure) {
+    for (let f = 0; f < t; f++) {
+      facePressure[f] = (pressure[triangles[3 * f]] + pressure[triangles[3 * f + 1]] + pressure[triangles[3 * f + 2]]) / 3;
+    }
+  }
+  const pressureMax = pressure ? pressure.reduce((m, v) => Math.max(m, v), 0) : 0;
+  const pressureScale = pressure ? scaleOf(facePressure.filter((v) => v > 0), 1e-3) : 1;
+
+  const pieceOfFace = new Uint8Array(t);
+  data.cloth.pieces.forEach((piece, i) => pieceOfFace.fill(i % PIECES.length, piece.triangles[0], piece.triangles[1]));
+
+  let mode: Mode = "fabric";
+  let frame = frameCount - 1;
+  const faceColor = [0, 0, 0];
+  function paint(): void {
+    if (mode === "strain") computeStrain(current);
+    for (let f = 0; f < t; f++) {
+      if (mode === "fabric") {
+        const c = PIECES[pieceOfFace[f]];
+        faceColor[0] = c[0]; faceColor[1] = c[1]; faceColor[2] = c[2];
+      } else if (mode === "strain") {
+        if (restEdges) ramp(strain[f] / strainScale, faceColor, 0);
+        else [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
+      } else if (mode === "contact") {
+        if (pressure && facePressure[f] > 0) ramp(facePressure[f] / pressureScale, faceColor, 0);
+        else [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
+      } else {
+        [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
+      }
+      for (let k = 9 * f; k < 9 * f + 9; k += 3) {
+        cornerColors[k] = faceColor[0];
+        cornerColors[k + 1] = faceColor[1];
+        cornerColors[k + 2] = faceColor[2];
+      }
+    }
+    colorAttr.needsUpdate = true;
+    updateLegend();
+  }
+
+  function updateLegend(): void {
+    const legend = $("legend");
+    const note = $("note");
+    let notes: string[] = [];
+    legend.hidden = true;
+    const showLegend = (title: string, labels: string[]) => {
+      legend.hidden = false;
+      legend.innerHTML =
+        `<div class="title">${esc(title)}</div><div class="bar" style="background:${rampCss()}"></div>` +
+        `<div class="labels">${labels.map((l) => `<span>${esc(l)}</span>`).join("")}</div>`;
+    };
+    if (mode === "strain") {
+      if (restEdges) {
+        const pct = strainScale * 100;
+        showLegend("stretch [%]", [`≥ ${fmt(pct, 0)}`, fmt(pct * 0.75, 1), fmt(pct / 2, 1), fmt(pct / 4, 1), "≤ 0"]);
+      } else notes.push("no rest lengths in this run's data: no strain map");
+    } else if (mode === "contact") {
+      if (pressure) {
+        showLegend("contact pressure [Pa]", [`≥ ${fmt(pressureScale, 2)}`, fmt(pressureScale * 0.75, 2), fmt(pressureScale / 2, 2), fmt(pressureScale / 4, 2), "> 0"]);
+        if (!isFinal(frame)) notes.push("contact pressure of the final state");
+        notes.push(`largest ${fmt(pressureMax, 2)} Pa; cream: no contact`);
+      } else notes.push("no contact forces in this run's data");
+    } else if (mode === "seams") {
+      if (!seams.length) notes.push("no seams in this run");
+      else {
+        const open = seams.filter((s) => s.closed === false);
+        notes.push(`${seams.length} seams, ${open.length} open` + open.map((s) => `; ${s.name}: gap ${fmt((s.gap_m ?? 0) * 1000, 1)} mm`).join(""));
+      }
+    }
+    note.style.display = notes.length ? "block" : "none";
+    note.textContent = notes.join(" · ");
+  }
+
+  // --- frames ------------------------------------------------------------
+  const scrub = $("scrub") as HTMLInputElement;
+  const label = $("frame-label");
+  function showFrame(i: number): void {
+    frame = Math.max(0, Math.min(frameCount - 1, Math.round(i)));
+    if (frames && !isFinal(frame)) framePositions(frames, frame, current);
+    else current.set(finalPositions);
+    updateGeometry();
+    if (mode !== "fabric") paint();
+    scrub.value = String(frame);
+    if (frames && !isFinal(frame)) {
+      label.textContent = `frame ${frame + 1}/${frames.count}, step ${frames.steps[frame]}, ${frames.times[frame].toFixed(3)} s`;
+    } else {
+      label.textContent = `final state${finalStep !== null ? `, step ${finalStep}` : ""}`;
+    }
+    requestRender();
+  }
+  if (frames) {
+    $("timeline").hidden = false;
+    scrub.max = String(frameCount - 1);
+    scrub.addEventListener("input", () => {
+      pause();
+      showFrame(Number(scrub.value));
+    });
+  }
+  let playing = false;
+  let playStart = 0;
+  let playFrom = 0;
+  const playButton = $("play");
+  function timeOf(i: number): number {
+    if (!frames) return 0;
+    if (!isFinal(i)) return frames.times[i];
+    return typeof report.simulated_time_s === "number" ? report.simulated_time_s : frames.times[frames.count - 1];
+  }
+  function play(): void {
+    if (!frames) return;
+    if (isFinal(frame)) showFrame(0);
+    playing = true;
+    playStart = performance.now();
+    playFrom = timeOf(frame);
+    playButton.textContent = "Pause";
+    requestRender();
+  }
+  function pause(): void {
+    playing = false;
+    playButton.textContent = "Play";
+  }
+  playButton.addEventListener("click", () => (playing ? pause() : play()));
+
+  // --- views and rendering -------------------------------------------------
+  const center = bounds.getCenter(new THREE.Vector3());
+  const radius = Math.max(0.05, bounds.getSize(new THREE.Vector3()).length() / 2);
+  function setView(view: View): void {
+    const d = (radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2))) * 0.95;
+    const dir = { front: new THREE.Vector3(0, 0.12, 1), side: new THREE.Vector3(1, 0.12, 0), back: new THREE.Vector3(0, 0.12, -1) }[view];
+    camera.position.copy(center).addScaledVector(dir.normalize(), d);
+    camera.near = d / 100;
+    camera.far = d * 10;
+    camera.updateProjectionMatrix();
+    controls.target.copy(center);
+    controls.update();
+    document.querySelectorAll<HTMLButtonElement>("#toolbar button[data-view]").forEach((b) => b.classList.toggle("on", b.dataset.view === view));
+    requestRender();
+  }
+  function setMode(m: Mode): void {
+    if (!MODES.includes(m)) throw new Error(`unknown mode ${m}`);
+    mode = m;
+    paint();
+    if (m === "seams") buildSeamLines();
+    seamLines.visible = m === "seams";
+    document.querySelectorAll<HTMLButtonElement>("#toolbar button[data-mode]").forEach((b) => b.classList.toggle("on", b.dataset.mode === m));
+    requestRender();
+  }
+
+  const toolbar = $("toolbar");
+  const button = (text: string, attr: string, value: string, onClick: () => void) => {
+    const b = document.createElement("button");
+    b.textContent = text;
+    b.dataset[attr] = value;
+    b.addEventListener("click", onClick);
+    toolbar.append(b);
+  };
+  for (const m of MODES) button(m[0].toUpperCase() + m.slice(1), "mode", m, () => setMode(m));
+  toolbar.append(Object.assign(document.createElement("span"), { className: "sep" }));
+  for (const v of VIEWS) button(v[0].toUpperCase() + v.slice(1), "view", v, () => setView(v));
+
+  function resize(): void {
+    const w = stage.clientWidth || 1, h = stage.clientHeight || 1;
+    renderer.setSize(w, h, false);
+    camera.aspect = w / h;
+    camera.updateProjectionMatrix();
+    requestRender();
+  }
+  new ResizeObserver(resize).observe(stage);
+
+  let pending = false;
+  let benchFrames = -1;
+  function requestRender(): void {
+    if (!pending) {
+      pending = true;
+      requestAnimationFrame(renderNow);
+    }
+  }
+  function renderNow(now: number): void {
+    pending = false;
+    if (benchFrames >= 0 && frames) {
+      showFrame((frame + 1) % (frameCount - 1));
+      benchFrames++;
+    } else if (playing && frames) {
+      const simTime = playFrom + (now - playStart) / 1000;
+      let i = frame;
+      while (i < frameCount - 1 && timeOf(i + 1) <= simTime) i++;
+      if (i !== frame) showFrame(i);
+      if (isFinal(i)) pause();
+    }
+    renderer.render(scene, camera);
+    if (playing || benchFrames >= 0) requestRender();
+  }
+  controls.addEventListener("change", requestRender);
+
+  // --- report panel --------------------------------------------------------
+  const row = (k: string, v: string, cls = "") => `<tr><td>${esc(k)}</td><td class="${cls}">${esc(v)}</td></tr>`;
+  const settled = report.settled === true;
+  const blowUp = report.blow_up as { step?: number; reason?: string } | null | undefined;
+  let html = `<h2>${esc(String(report.scene ?? "muslin run"))}</h2><table>`;
+  html += row("state", blowUp ? `blew up at step ${blowUp.step}` : settled ? "settled" : "not settled", blowUp || !settled ? "bad" : "ok");
+  html += row("penetrations", fmt(report.penetrations), report.penetrations === 0 ? "ok" : "bad");
+  html += row("steps", fmt(report.steps));
+  html += row("simulated [s]", fmt(report.simulated_time_s));
+  html += row("wall [s]", fmt(report.wall_s, 2));
+  html += row("particles", fmt(report.particles));
+  html += row("triangles", fmt(report.triangles));
+  html += row("object faces", fmt(report.faces));
+  html += row("contacts", fmt(report.contacts));
+  if (typeof report.max_strain === "number") html += row("max edge strain [%]", fmt(report.max_strain * 100, 1));
+  if (typeof report.mean_strain === "number") html += row("mean edge strain [%]", fmt(report.mean_strain * 100, 2));
+  html += "</table><h3>Seams</h3>";
+  html += seams.length
+    ? `<table>${seams.map((s) => row(`${s.name}${s.length_m !== undefined ? ` (${fmt(s.length_m * 100, 1)} cm)` : ""}`, s.closed === false ? `open, gap ${fmt((s.gap_m ?? 0) * 1000, 1)} mm` : "closed", s.closed === false ? "bad" : "ok")).join("")}</table>`
+    : "<p>no seams</p>";
+  const stages = (report.stages ?? {}) as Record<string, number>;
+  if (Object.keys(stages).length) {
+    html += `<h3>Timings [s]</h3><table>${Object.entries(stages).map(([k, v]) => row(k.replace(/_/g, " "), fmt(v, 2))).join("")}</table>`;
+  }
+  html += `<h3>Pieces</h3><table>${data.cloth.pieces.map((p, i) => {
+    const [r, g, b] = PIECES[i % PIECES.length].map((c) => Math.round(Math.pow(c, 1 / 2.2) * 255));
+    return `<tr><td><span style="display:inline-block;width:10px;height:10px;background:rgb(${r},${g},${b})"></span> ${esc(p.name)}</td><td>${p.particles[1] - p.particles[0]} particles</td></tr>`;
+  }).join("")}</table>`;
+  if (frames) html += `<p>${frames.count} recorded frames, ${frames.particles} particles each.</p>`;
+  if (report.muslin_version) html += `<p>muslin ${esc(String(report.muslin_version))}</p>`;
+  $("panel").innerHTML = html;
+
+  // --- start -----------------------------------------------------------------
+  resize();
+  showFrame(frameCount - 1);
+  setMode("fabric");
+  setView("front");
+  renderer.render(scene, camera);
+
+  window.muslin = {
+    setMode,
+    setView,
+    setFrame: (i) => { pause(); showFrame(i); },
+    frameCount: () => frameCount,
+    play,
+    pause,
+    garmentBox() {
+      const rect = renderer.domElement.getBoundingClientRect();
+      const v = new THREE.Vector3();
+      let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+      for (let k = 0; k < 3 * n; k += 3) {
+        v.set(current[k], current[k + 1], current[k + 2]).project(camera);
+        const x = rect.left + ((v.x + 1) / 2) * rect.width, y = rect.top + ((1 - v.y) / 2) * rect.height;
+        x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
+      }
+      return { x0, y0, x1, y1, canvas: rect };
+    },
+    benchPlay(seconds) {
+      pause();
+      return new Promise((resolve) => {
+        benchFrames = 0;
+        const start = performance.now();
+        requestRender();
+        setTimeout(() => {
+          const shown = benchFrames;
+          benchFrames = -1;
+          resolve({ fps: shown / ((performance.now() - start) / 1000), shown });
+        }, seconds * 1000);
+      });
+    },
+  };
+  requestAnimationFrame(() => {
+    window.muslinLoadMs = performance.now();
+    window.muslinReady = true;
+  });
+}
+
+main().catch((e) => {
+  console.error("muslin viewer:", e);
+  $("panel").textContent = `The viewer failed: ${e instanceof Error ? e.message : e}`;
+});
