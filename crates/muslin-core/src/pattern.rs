@@ -162,27 +162,59 @@ impl Edge {
 
     /// Breakpoints `(t, s)` of the parameter with the arc length `s` [m] up
     /// to `t`, from (0, 0) to (1, length), refined until each interval's
-    /// Gauss–Legendre length agrees with that of its two halves to 1e-12 m.
+    /// Gauss–Legendre length agrees with that of its two halves to 1e-12
+    /// relative to the control polygon's length (at least 1e-12 m).
+    ///
+    /// Relative, not absolute: with a control point 1e200 m away an absolute
+    /// tolerance was never met and the table grew to 2²⁷ intervals (found by
+    /// fuzzing, tests/malformed.rs).
     fn length_table(&self) -> Vec<(f64, f64)> {
         const INITIAL: usize = 8;
-        const MAX_DEPTH: u32 = 24;
-        const TOLERANCE: f64 = 1e-12;
-        fn refine(edge: &Edge, a: f64, b: f64, whole: f64, depth: u32, out: &mut Vec<(f64, f64)>) {
+        const MAX_DEPTH: u32 = 16;
+        let polygon = match self.curve {
+            Curve::Quadratic { control } => {
+                (control - self.start).length() + (self.end - control).length()
+            }
+            Curve::Cubic { control1, control2 } => {
+                (control1 - self.start).length()
+                    + (control2 - control1).length()
+                    + (self.end - control2).length()
+            }
+            _ => (self.end - self.start).length(),
+        };
+        let tolerance = if polygon.is_finite() {
+            (1e-12 * polygon).max(1e-12)
+        } else {
+            f64::INFINITY
+        };
+        let refine_to = |edge: &Edge, a: f64, b: f64, whole: f64, out: &mut Vec<(f64, f64)>| {
+            refine(edge, a, b, whole, 0, tolerance, out)
+        };
+        fn refine(
+            edge: &Edge,
+            a: f64,
+            b: f64,
+            whole: f64,
+            depth: u32,
+            tolerance: f64,
+            out: &mut Vec<(f64, f64)>,
+        ) {
             let mid = 0.5 * (a + b);
             let (left, right) = (edge.length_gauss(a, mid), edge.length_gauss(mid, b));
-            if depth >= MAX_DEPTH || (left + right - whole).abs() <= TOLERANCE {
+            let error = (left + right - whole).abs();
+            if depth >= MAX_DEPTH || error.is_nan() || error <= tolerance {
                 let s0 = out.last().map_or(0.0, |p| p.1);
                 out.push((mid, s0 + left));
                 out.push((b, s0 + left + right));
             } else {
-                refine(edge, a, mid, left, depth + 1, out);
-                refine(edge, mid, b, right, depth + 1, out);
+                refine(edge, a, mid, left, depth + 1, tolerance, out);
+                refine(edge, mid, b, right, depth + 1, tolerance, out);
             }
         }
         let mut table = vec![(0.0, 0.0)];
         for k in 0..INITIAL {
             let (a, b) = (k as f64 / INITIAL as f64, (k + 1) as f64 / INITIAL as f64);
-            refine(self, a, b, self.length_gauss(a, b), 0, &mut table);
+            refine_to(self, a, b, self.length_gauss(a, b), &mut table);
         }
         table
     }

@@ -340,7 +340,7 @@ pub fn mesh_contour(contour: &Contour, spacing: f64) -> Result<PieceMesh, Contou
         .map(|ring| ring_sample_count(ring, spacing))
         .sum();
     let estimate = (nx + 1.0) * (ny + 1.0) + samples;
-    if !(estimate <= MAX_PIECE_PARTICLES as f64) {
+    if estimate.is_nan() || estimate > MAX_PIECE_PARTICLES as f64 {
         return Err(ContourError::TooManyParticles {
             spacing,
             count: estimate.min(usize::MAX as f64) as usize,

@@ -14,12 +14,12 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec2, DVec3};
+use muslin_core::piece::MAX_PIECE_PARTICLES;
 use muslin_core::shapes::{self, DressFormMeasurements};
 use muslin_core::{
     Contour, Fabric, GridSpec, ModelBuilder, ModelError, Piece, Pins, Placement, SettleCriterion,
     TriMesh,
 };
-use muslin_core::piece::MAX_PIECE_PARTICLES;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
@@ -495,8 +495,7 @@ impl ObjectSpec {
         );
         if let Some(p) = mesh.positions.iter().find(|p| !p.is_finite()) {
             return Err(err(format!(
-                "scale {scale} and position {:?} put a vertex at {p}; expected finite coordinates",
-                self.position
+                "expected finite vertices after scale, rotation and position, found {p} (numbers too large)"
             )));
         }
         let name = match self.name {
