@@ -5,21 +5,26 @@
 use muslin_core::shapes;
 use muslin_core::{Contour, DVec3, Fabric, ModelBuilder, Piece, Placement, Simulation};
 
+/// A 0.6 m cloth falling onto a sphere, at its stable step.
+fn cloth_on_sphere() -> Simulation {
+    let mut piece = Piece::new("cloth", Contour::rectangle(0.6, 0.6), 0.02);
+    piece.placement = Placement::horizontal(DVec3::new(-0.3, 0.3, 0.3));
+    let model = ModelBuilder::new(Fabric::default())
+        .piece(piece)
+        .object("sphere", shapes::uv_sphere(0.25, 48, 33))
+        .build()
+        .unwrap();
+    let dt = model.stable_step_estimate();
+    Simulation::new(model, dt)
+}
+
 fn hash_after(steps: u64, threads: usize) -> u64 {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let mut piece = Piece::new("cloth", Contour::rectangle(0.6, 0.6), 0.02);
-        piece.placement = Placement::horizontal(DVec3::new(-0.3, 0.3, 0.3));
-        let model = ModelBuilder::new(Fabric::default())
-            .piece(piece)
-            .object("sphere", shapes::uv_sphere(0.25, 48, 33))
-            .build()
-            .unwrap();
-        let dt = model.stable_step_estimate();
-        let mut sim = Simulation::new(model, dt);
+        let mut sim = cloth_on_sphere();
         sim.run(steps, |_| {});
         assert!(
             sim.last_step().contacts > 100,
@@ -55,17 +60,7 @@ fn state_hash_is_the_same_for_1_2_3_and_4_threads() {
 
 #[test]
 fn a_restored_checkpoint_continues_to_the_same_bits() {
-    let build = || {
-        let mut piece = Piece::new("cloth", Contour::rectangle(0.6, 0.6), 0.02);
-        piece.placement = Placement::horizontal(DVec3::new(-0.3, 0.3, 0.3));
-        let model = ModelBuilder::new(Fabric::default())
-            .piece(piece)
-            .object("sphere", shapes::uv_sphere(0.25, 48, 33))
-            .build()
-            .unwrap();
-        let dt = model.stable_step_estimate();
-        Simulation::new(model, dt)
-    };
+    let build = cloth_on_sphere;
     let mut straight = build();
     straight.run(300, |_| {});
     let mut first = build();
