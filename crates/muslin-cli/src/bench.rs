@@ -153,6 +153,8 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
     let mut last: Option<(Simulation, u64, u64)> = None;
     let runs = if brute { 1 } else { args.repeat.max(1) };
     for _ in 0..runs {
+        // Free the previous run first: peak memory is one run's.
+        drop(last.take());
         let scene = (case.make)(grid)?;
         let planned = match scene.plan {
             StepPlan::Fixed(n) => n,
