@@ -59,15 +59,13 @@ pub fn compute_forces(
             let (e1, e2) = (positions[i1] - x0, positions[i2] - x0);
             let [b00, b01, b10, b11] = m.rest_inverse;
             // Deformation gradient columns: F = [e1 e2] B.
-            let wu = e1 * b00 + e2 * b10;
-            let wv = e1 * b01 + e2 * b11;
+            let (wu, wv) = m.columns(e1, e2);
             let (lu, lv) = (wu.length().max(1e-12), wv.length().max(1e-12));
             let (nu, nv) = (wu * lu.recip(), wv * lv.recip());
             // Their rates, for the strain-rate damping.
             let v0 = velocities[i0];
             let (r1, r2) = (velocities[i1] - v0, velocities[i2] - v0);
-            let du = r1 * b00 + r2 * b10;
-            let dv = r1 * b01 + r2 * b11;
+            let (du, dv) = m.columns(r1, r2);
             // P = ∂Ψ/∂F per rest area, columns (P_u, P_v):
             // Ψ = ½k_u(|w_u|−1)² + ½k_v(|w_v|−1)² + ½k_s(w_u·w_v)², plus the
             // dashpots d·Ċ on each condition C.

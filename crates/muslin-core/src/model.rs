@@ -28,6 +28,17 @@ pub struct Membrane {
     pub area: f64,
 }
 
+impl Membrane {
+    /// Warp and weft columns `(w_u, w_v)` of `[e1 e2] B` for the edge
+    /// vectors `e1 = x1 − x0`, `e2 = x2 − x0` (positions: the deformation
+    /// gradient; velocities: its rate).
+    #[inline]
+    pub fn columns(&self, e1: DVec3, e2: DVec3) -> (DVec3, DVec3) {
+        let [b00, b01, b10, b11] = self.rest_inverse;
+        (e1 * b00 + e2 * b10, e1 * b01 + e2 * b11)
+    }
+}
+
 /// The bending elements: one per interior particle, the squared discrete
 /// mean-curvature normal `E_v = ½ B |Σ_j L_vj x_j|² / A_v` with the cotangent
 /// Laplacian `L` (weights ½(cot α + cot β) per edge; Wardetzky et al. 2007,
@@ -146,10 +157,7 @@ impl Model {
             .iter()
             .map(|m| {
                 let [i0, i1, i2] = m.vertices.map(|i| positions[i as usize]);
-                let (e1, e2) = (i1 - i0, i2 - i0);
-                let [b00, b01, b10, b11] = m.rest_inverse;
-                let wu = e1 * b00 + e2 * b10;
-                let wv = e1 * b01 + e2 * b11;
+                let (wu, wv) = m.columns(i1 - i0, i2 - i0);
                 let (cu, cv, cs) = (wu.length() - 1.0, wv.length() - 1.0, wu.dot(wv));
                 0.5 * m.area
                     * (f.stretch_warp * cu * cu + f.stretch_weft * cv * cv + f.shear * cs * cs)
