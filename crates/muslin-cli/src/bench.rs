@@ -22,7 +22,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Only the cases whose name contains this (torso, chair, mean_all,
-    /// scaling, peers).
+    /// scaling, peers, implicit, sew).
     #[arg(long)]
     pub case: Option<String>,
     /// Runs per row; the median is reported.
@@ -66,6 +66,24 @@ pub struct BenchRow {
     pub peak_rss_mb: Option<f64>,
     /// Set when the run blew up (its timings then cover fewer steps).
     pub blow_up: Option<String>,
+    /// "leapfrog" or "implicit".
+    #[serde(default)]
+    pub solver: String,
+    /// Step [s].
+    #[serde(default)]
+    pub dt_s: f64,
+    /// Implicit solver: mean CG iterations per step.
+    #[serde(default)]
+    pub cg_iterations_mean: Option<f64>,
+    /// Simulated time [s] and whether the run settled (rows timed to
+    /// settled run until the settle criterion holds).
+    #[serde(default)]
+    pub simulated_time_s: f64,
+    #[serde(default)]
+    pub settled: bool,
+    /// Seams still open at the end (assembly rows).
+    #[serde(default)]
+    pub open_seams: usize,
 }
 
 struct Case {
@@ -124,6 +142,21 @@ fn cases() -> Vec<Case> {
             grids: vec![GridSpec::Auto],
         },
         Case {
+            name: "peers_sphere_implicit".into(),
+            make: Box::new(|_| Ok(scenes::peers_implicit()?)),
+            grids: vec![GridSpec::Auto],
+        },
+        Case {
+            name: "sew_shirt_implicit".into(),
+            make: Box::new(|_| Ok(muslin_formats::sew::benchmark_shirt(false)?)),
+            grids: vec![GridSpec::Auto],
+        },
+        Case {
+            name: "sew_shirt_leapfrog".into(),
+            make: Box::new(|_| Ok(muslin_formats::sew::benchmark_shirt(true)?)),
+            grids: vec![GridSpec::Auto],
+        },
+        Case {
             name: "scaling".into(),
             make: Box::new(|_| Ok(scenes::scaling(100_000, 1_000_000))),
             grids: vec![GridSpec::Auto],
@@ -156,9 +189,9 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         // Free the previous run first: peak memory is one run's.
         drop(last.take());
         let scene = (case.make)(grid)?;
-        let planned = match scene.plan {
-            StepPlan::Fixed(n) => n,
-            StepPlan::UntilSettled { max_steps } => max_steps,
+        let (mut planned, until_settled) = match scene.plan {
+            StepPlan::Fixed(n) => (n, false),
+            StepPlan::UntilSettled { max_steps } => (max_steps, true),
         };
         let t = Instant::now();
         let model = scene.builder.build()?;
@@ -169,14 +202,20 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
             // to there with the automatic grid, then carry the state over.
             let timed = args.brute_force_steps.min(planned);
             let lead = (case.make)(GridSpec::Auto)?.builder.build()?;
-            let mut warm = Simulation::new(lead, scene.dt);
+            let mut warm = scene.simulation(lead);
             warm.run(planned - timed, |_| {});
-            let mut sim = Simulation::new(model, scene.dt);
+            let mut sim = scene.simulation(model);
             sim.state = warm.state;
             sim.run(timed, |_| {});
             (sim, timed)
+        } else if until_settled {
+            // Timed to settled: the row's steps are those it took.
+            let mut sim = scene.simulation(model);
+            sim.run_until_settled(planned, |_| {});
+            planned = sim.state.step.max(1);
+            (sim, planned)
         } else {
-            let mut sim = Simulation::new(model, scene.dt);
+            let mut sim = scene.simulation(model);
             sim.run(planned, |_| {});
             (sim, planned)
         };
@@ -227,6 +266,12 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         thickness_m: th,
         peak_rss_mb: peak_rss_mb(),
         blow_up: r.blow_up.map(|b| format!("step {}: {}", b.step, b.reason)),
+        solver: r.solver.into(),
+        dt_s: r.dt_s,
+        cg_iterations_mean: r.linear_solve.as_ref().map(|l| l.mean_iterations),
+        simulated_time_s: r.simulated_time_s,
+        settled: r.settled,
+        open_seams: r.seams.iter().filter(|s| !s.closed).count(),
     })
 }
 
@@ -306,6 +351,12 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     .map(|s| format!("  (scaled from {s} steps)"))
                     .unwrap_or_default()
             );
+            if let Some(it) = row.cg_iterations_mean {
+                println!(
+                    "  implicit, dt {:.4} s, {it:.1} CG iterations per step",
+                    row.dt_s
+                );
+            }
             if let Some(b) = &row.blow_up {
                 println!("  BLOW-UP: {b}");
             }

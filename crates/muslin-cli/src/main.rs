@@ -43,6 +43,8 @@ enum Command {
     Run(commands::run::RunArgs),
     /// Drape a square of fabric over a mesh file.
     Drop(commands::drop::DropArgs),
+    /// Assemble a sewing pattern on a body and drape it.
+    Sew(commands::sew::SewArgs),
     /// Run the built-in demo (fabric over a dress form).
     Demo(commands::demo::DemoArgs),
     /// Benchmark the built-in scenes.
@@ -119,6 +121,7 @@ fn dispatch(cli: &Cli) -> Result<(), CliError> {
     match &cli.command {
         Command::Run(args) => commands::run::run(args, cli.quiet),
         Command::Drop(args) => commands::drop::run(args, cli.quiet),
+        Command::Sew(args) => commands::sew::run(args, cli.quiet),
         Command::Demo(args) => commands::demo::run(args, cli.quiet),
         Command::Bench(args) => bench::run(args),
         Command::Resume(args) => resume(args),

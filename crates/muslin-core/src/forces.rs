@@ -1,13 +1,14 @@
 //! Forces on every particle (method.md, "Fabric model"):
 //! `F = m g − C r' + Σ F_kl + F_air`, with the internal interactions of
 //! [`crate::model::Membrane`] (stretch, shear, their damping) and
-//! [`crate::model::Bending`] (bending), and air drag per triangle.
+//! [`crate::model::Bending`] (bending), air drag per triangle, and the
+//! seams' sewing springs ([`crate::seam`]).
 //!
 //! Elements write their corner forces into a buffer in parallel; each
 //! particle then sums its own entries in a fixed order. No atomics, no
 //! order-dependent float sums: the same bits for any thread count.
 
-use crate::fabric::AIR_DENSITY;
+use crate::fabric::{Friction, AIR_DENSITY};
 use crate::model::Model;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -19,6 +20,8 @@ pub struct ForceScratch {
     corners: Vec<DVec3>,
     /// `d_k = Σ_j w_j x_j` of each bending stencil.
     curvature: Vec<DVec3>,
+    /// Force on each seam pair's first particle [N].
+    seam: Vec<DVec3>,
 }
 
 /// Items per parallel job: one job per worker for large loops, a single
@@ -30,11 +33,56 @@ pub(crate) fn job_len(len: usize) -> usize {
     len.div_ceil(rayon::current_num_threads()).max(MIN_JOB)
 }
 
-/// Computes the total force on each particle [N] into `forces`.
+/// What acts on the whole cloth this step: the model's, except while
+/// sewing (see [`crate::seam::Sewing`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surroundings {
+    /// [m/s²]
+    pub gravity: DVec3,
+    /// Medium damping [1/s].
+    pub damping: f64,
+    /// In the sewing stage: open seams pull with a bounded force; after it
+    /// every seam holds like a closed one.
+    pub sewing: bool,
+    /// Friction against the objects.
+    pub friction: Friction,
+}
+
+impl Surroundings {
+    /// For a state at `time` [s] whose seams closed at `closed_at`.
+    pub fn at(model: &Model, time: f64, closed_at: &[Option<f64>]) -> Surroundings {
+        let seams = &model.seams;
+        if seams.sewing(time, closed_at) {
+            Surroundings {
+                gravity: model.gravity * seams.gravity_while_sewing,
+                damping: model.fabric.damping + seams.damping_while_sewing,
+                sewing: true,
+                friction: if seams.frictionless_sewing {
+                    Friction::coulomb(0.0)
+                } else {
+                    model.fabric.friction
+                },
+            }
+        } else {
+            Surroundings {
+                gravity: model.gravity,
+                damping: model.fabric.damping,
+                sewing: false,
+                friction: model.fabric.friction,
+            }
+        }
+    }
+}
+
+/// Computes the total force on each particle [N] into `forces` in
+/// `around`; `seams_closed_at` is the state's (a closed seam's force is
+/// unbounded).
 pub fn compute_forces(
     model: &Model,
     positions: &[DVec3],
     velocities: &[DVec3],
+    around: Surroundings,
+    seams_closed_at: &[Option<f64>],
     scratch: &mut ForceScratch,
     forces: &mut [DVec3],
 ) {
@@ -97,11 +145,23 @@ pub fn compute_forces(
         .enumerate()
         .with_min_len(job_len(bending.len()))
         .for_each(|(k, d)| *d = bending.curvature_vector(k, positions));
+    let Surroundings {
+        gravity,
+        damping,
+        sewing,
+        ..
+    } = around;
+    // Seams (few pairs: one pass on this thread).
+    let seams = &model.seams;
+    scratch.seam.clear();
+    scratch.seam.extend((0..seams.pairs.len()).map(|p| {
+        let held = !sewing || seams_closed_at[seams.seam_of[p] as usize].is_some();
+        seams.pair_force(p, positions, held).0
+    }));
+    let seam = &scratch.seam;
     let corners = &scratch.corners;
     let curvature = &scratch.curvature;
     let g = &model.gather;
-    let gravity = model.gravity;
-    let damping = fabric.damping;
     forces
         .par_iter_mut()
         .enumerate()
@@ -115,6 +175,9 @@ pub fn compute_forces(
             }
             for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
                 sum -= curvature[k as usize] * w;
+            }
+            for &(p, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize] {
+                sum += seam[p as usize] * sign;
             }
             *f = sum;
         });

@@ -3,13 +3,16 @@
 //! Pipeline (see ARCHITECTURE.md): model → state → forces → integrate →
 //! collide → report. Units are SI throughout: metres, kilograms, seconds.
 
+pub mod assembly;
 pub mod collision;
 pub mod fabric;
 pub mod forces;
+pub mod implicit;
 pub mod mesh;
 pub mod model;
 pub mod pattern;
 pub mod piece;
+pub mod seam;
 pub mod shapes;
 pub mod sim;
 pub mod solver;

@@ -5,7 +5,8 @@ use crate::collision::grid::GridSpec;
 use crate::collision::CollisionObject;
 use crate::fabric::Fabric;
 use crate::mesh::TriMesh;
-use crate::piece::{mesh_contour, ContourError, Piece, Pins};
+use crate::piece::{mesh_contour, sample_ring, ContourError, Piece, Pins};
+use crate::seam::{SeamSpec, Seams, Sewing};
 use glam::{DVec2, DVec3};
 use std::ops::Range;
 
@@ -96,6 +97,10 @@ pub(crate) struct Gather {
     pub corners: Vec<u32>,
     pub bend_starts: Vec<u32>,
     pub bends: Vec<(u32, f64)>,
+    /// Per particle, its seam pairs and the sign of the pair force it gets
+    /// (+1 first particle, −1 second).
+    pub seam_starts: Vec<u32>,
+    pub seams: Vec<(u32, f64)>,
 }
 
 /// Where a piece's particles and triangles sit in the model arrays.
@@ -127,6 +132,7 @@ pub struct Model {
     pub pieces: Vec<PieceRange>,
     pub membranes: Vec<Membrane>,
     pub bending: Bending,
+    pub seams: Seams,
     /// Rest lengths of the triangle edges [m] with their vertices, for the
     /// strain report.
     pub edges: Vec<([u32; 2], f64)>,
@@ -185,7 +191,9 @@ impl Model {
     /// peers' scene runs at 1.7 × this.
     pub fn stable_step_estimate(&self) -> f64 {
         let f = &self.fabric;
-        let k = 4.0 * f.stretch_warp.max(f.stretch_weft).max(f.shear);
+        // A seam pair's spring adds to the particles it joins.
+        let seam = self.seams.stiffness.iter().copied().fold(0.0, f64::max);
+        let k = 4.0 * f.stretch_warp.max(f.stretch_weft).max(f.shear) + seam;
         let c = 4.0 * f.stretch_damping;
         let m = self
             .mass
@@ -216,6 +224,10 @@ pub enum ModelError {
     EmptyObject(String),
     #[error("the scene has no fabric pieces")]
     NoPieces,
+    #[error("seam '{0}': {1}")]
+    Seam(String, String),
+    #[error("{0}")]
+    Sewing(String),
 }
 
 /// Collects pieces, objects and the fabric, then builds the [`Model`].
@@ -228,6 +240,8 @@ pub struct ModelBuilder {
     /// Expected largest per-step travel [m], for the automatic grid.
     pub travel_hint: f64,
     pub gravity: Option<DVec3>,
+    pub seams: Vec<SeamSpec>,
+    pub sewing: Sewing,
 }
 
 impl ModelBuilder {
@@ -271,11 +285,15 @@ impl ModelBuilder {
             pieces: Vec::new(),
             membranes: Vec::new(),
             bending: Bending::default(),
+            seams: Seams::default(),
             edges: Vec::new(),
             gather: Gather::default(),
             objects: Vec::new(),
         };
+        self.sewing.validate().map_err(ModelError::Sewing)?;
+        let mut outline_counts = Vec::with_capacity(self.pieces.len());
         for piece in &self.pieces {
+            outline_counts.push(sample_ring(&piece.contour.outer, piece.spacing).len());
             let mesh = mesh_contour(&piece.contour, piece.spacing).map_err(|source| {
                 ModelError::Contour {
                     piece: piece.name.clone(),
@@ -340,6 +358,7 @@ impl ModelBuilder {
                 triangles: first_tri..model.triangles.len(),
             });
         }
+        add_seams(&mut model, &self.seams, &outline_counts, &self.sewing)?;
         build_gather(&mut model);
         let travel = if self.travel_hint > 0.0 {
             self.travel_hint
@@ -360,6 +379,73 @@ impl ModelBuilder {
         }
         Ok(model)
     }
+}
+
+/// Resolves the seams' outline points to particles and sets their springs.
+fn add_seams(
+    model: &mut Model,
+    seams: &[SeamSpec],
+    outline_counts: &[usize],
+    sewing: &Sewing,
+) -> Result<(), ModelError> {
+    let f = &model.fabric;
+    let k = sewing.stiffness_factor * f.stretch_warp.max(f.stretch_weft);
+    let out = &mut model.seams;
+    out.close_gap = sewing.close_gap;
+    out.join_gap = sewing.join_gap;
+    out.gravity_while_sewing = sewing.gravity_while_sewing;
+    out.damping_while_sewing = sewing.damping_while_sewing;
+    out.frictionless_sewing = sewing.frictionless_sewing;
+    out.max_sewing_time = sewing.max_sewing_time;
+    out.starts.push(0);
+    for (s, seam) in seams.iter().enumerate() {
+        if seam.pairs.is_empty() {
+            return Err(ModelError::Seam(
+                seam.name.clone(),
+                "no particle pairs".into(),
+            ));
+        }
+        // Each pair's share of the seam's pulling line force [N].
+        let pair_spacing =
+            seam.lengths[0].max(seam.lengths[1]) / (seam.pairs.len().max(2) - 1) as f64;
+        let max_force = sewing.pull_strain * k / sewing.stiffness_factor * pair_spacing;
+        for pair in &seam.pairs {
+            let mut ids = [0u32; 2];
+            for (id, p) in ids.iter_mut().zip(pair) {
+                let (Some(range), Some(&count)) =
+                    (model.pieces.get(p.piece), outline_counts.get(p.piece))
+                else {
+                    return Err(ModelError::Seam(
+                        seam.name.clone(),
+                        format!("piece {} does not exist", p.piece),
+                    ));
+                };
+                if p.point >= count {
+                    return Err(ModelError::Seam(
+                        seam.name.clone(),
+                        format!(
+                            "point {} of piece '{}' is beyond its {count} outline points",
+                            p.point, range.name
+                        ),
+                    ));
+                }
+                *id = (range.particles.start + p.point) as u32;
+            }
+            if ids[0] == ids[1] {
+                continue; // a dart's tip: the same particle on both edges
+            }
+            let m = model.mass[ids[0] as usize].min(model.mass[ids[1] as usize]);
+            out.pairs.push(ids);
+            out.seam_of.push(s as u32);
+            out.stiffness.push(k);
+            out.max_force
+                .push(max_force.min(m * sewing.max_acceleration));
+        }
+        out.names.push(seam.name.clone());
+        out.lengths.push(seam.lengths);
+        out.starts.push(out.pairs.len() as u32);
+    }
+    Ok(())
 }
 
 fn cot(a: DVec2, b: DVec2) -> f64 {
@@ -447,7 +533,7 @@ fn add_bending_and_edges(
 
 /// Per particle, what to sum in the force gather, in a fixed order (the
 /// gather that keeps the force sum independent of threads): its membrane
-/// corner slots, then its (bending stencil, weight) pairs.
+/// corner slots, its (bending stencil, weight) pairs, its seam pairs.
 fn build_gather(model: &mut Model) {
     let n = model.rest.len();
     let mut corners: Vec<Vec<u32>> = vec![Vec::new(); n];
@@ -461,14 +547,22 @@ fn build_gather(model: &mut Model) {
     for e in 0..b.vertices.len() {
         bends[b.vertices[e] as usize].push((b.stencil_of[e], b.weights[e]));
     }
+    let mut seams: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+    for (p, [a, b]) in model.seams.pairs.iter().enumerate() {
+        seams[*a as usize].push((p as u32, 1.0));
+        seams[*b as usize].push((p as u32, -1.0));
+    }
     let g = &mut model.gather;
     *g = Gather::default();
     g.corner_starts.push(0);
     g.bend_starts.push(0);
-    for (c, b) in corners.into_iter().zip(bends) {
+    g.seam_starts.push(0);
+    for ((c, b), s) in corners.into_iter().zip(bends).zip(seams) {
         g.corners.extend(c);
         g.corner_starts.push(g.corners.len() as u32);
         g.bends.extend(b);
         g.bend_starts.push(g.bends.len() as u32);
+        g.seams.extend(s);
+        g.seam_starts.push(g.seams.len() as u32);
     }
 }

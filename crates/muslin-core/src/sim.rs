@@ -2,7 +2,7 @@
 //! when the cloth has settled, and makes the end-of-run report.
 
 use crate::model::Model;
-use crate::solver::{self, Scratch, StepReport, STAGES};
+use crate::solver::{self, Integrator, Scratch, StepReport, STAGES};
 use crate::state::{deterministic_sum, State};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -50,15 +50,29 @@ pub struct Checkpoint {
     pub calm_time: f64,
     pub max_contacts: usize,
     pub corrected_total: u64,
+    pub solve: SolveTotals,
+    pub substeps: u64,
     pub last: StepReport,
 }
 
-/// A model with its state, stepped by the leapfrog solver.
+/// The implicit solver's linear solves over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct SolveTotals {
+    pub iterations: u64,
+    pub max_iterations: u32,
+    /// Largest final relative residual of a step.
+    pub max_residual: f64,
+    /// Steps that stopped at the iteration cap.
+    pub capped_steps: u64,
+}
+
+/// A model with its state, stepped by the chosen integrator.
 pub struct Simulation {
     pub model: Model,
     pub state: State,
     /// Step [s].
     pub dt: f64,
+    pub integrator: Integrator,
     pub settle: SettleCriterion,
     scratch: Scratch,
     stage_seconds: [f64; 4],
@@ -66,9 +80,19 @@ pub struct Simulation {
     calm_time: f64,
     max_contacts: usize,
     corrected_total: u64,
+    solve: SolveTotals,
+    /// Implicit steps split in halves (each split counts once).
+    substeps: u64,
     last: StepReport,
     pub blow_up: Option<BlowUp>,
 }
+
+/// Largest change of an edge's strain in one implicit step before the step
+/// is split.
+pub const MAX_STRAIN_CHANGE: f64 = 0.5;
+
+/// How many times an implicit step may be halved ([`Simulation::step`]).
+pub const MAX_SPLITS: u32 = 5;
 
 /// Speed above which a particle is taken to have blown up [m/s]: nothing in
 /// a drape moves like this (free fall from 10 m reaches 14 m/s).
@@ -81,6 +105,7 @@ impl Simulation {
             model,
             state,
             dt,
+            integrator: Integrator::Leapfrog,
             settle: SettleCriterion::default(),
             scratch: Scratch::default(),
             stage_seconds: [0.0; 4],
@@ -88,6 +113,8 @@ impl Simulation {
             calm_time: 0.0,
             max_contacts: 0,
             corrected_total: 0,
+            solve: SolveTotals::default(),
+            substeps: 0,
             last: StepReport::default(),
             blow_up: None,
         }
@@ -103,6 +130,8 @@ impl Simulation {
             calm_time: self.calm_time,
             max_contacts: self.max_contacts,
             corrected_total: self.corrected_total,
+            solve: self.solve,
+            substeps: self.substeps,
             last: self.last,
         }
     }
@@ -120,6 +149,13 @@ impl Simulation {
             s.last_contacts.len(),
             s.contact_forces.len(),
         ];
+        if s.seams_closed_at.len() != self.model.seams.len() {
+            return Err(format!(
+                "the checkpoint holds {} seams, the scene has {}: it belongs to another scene",
+                s.seams_closed_at.len(),
+                self.model.seams.len()
+            ));
+        }
         if lengths.iter().any(|&l| l != n) {
             return Err(format!(
                 "the checkpoint holds {} particles, the scene has {n}: it belongs to another scene",
@@ -141,6 +177,8 @@ impl Simulation {
         self.calm_time = c.calm_time;
         self.max_contacts = c.max_contacts;
         self.corrected_total = c.corrected_total;
+        self.solve = c.solve;
+        self.substeps = c.substeps;
         self.last = c.last;
         self.blow_up = None;
         Ok(())
@@ -171,6 +209,14 @@ impl Simulation {
 
     /// Why a run probably blew up, in words a user can act on.
     fn likely_cause(&self) -> String {
+        if let Integrator::Implicit(settings) = self.integrator {
+            return format!(
+                "the implicit solver's step {:.3e} s diverged (CG tolerance {}, at most {} \
+                 iterations): use a smaller dt or more iterations; look at the worst particles \
+                 (a piece placed inside an object, pinned neighbours)",
+                self.dt, settings.tolerance, settings.max_iterations
+            );
+        }
         let estimate = self.model.stable_step_estimate();
         if self.dt > estimate {
             format!(
@@ -193,7 +239,36 @@ impl Simulation {
             return self.last;
         }
         let t = Instant::now();
-        let r = solver::step(&self.model, &mut self.state, &mut self.scratch, self.dt);
+        let r = match self.integrator {
+            Integrator::Leapfrog => solver::step(
+                &self.model,
+                &mut self.state,
+                &mut self.scratch,
+                self.dt,
+                &self.integrator,
+            ),
+            Integrator::Implicit(_) => {
+                let (step, time) = (self.state.step, self.state.time);
+                let before = self.state.clone();
+                let r = self.advance(self.dt, 0);
+                if !r.finite || r.max_speed > RUNAWAY_SPEED {
+                    // Substeps may have gone bad before the last one noticed:
+                    // the last good state is the one before the whole step.
+                    // (Its velocities are kept for the blow-up report's
+                    // worst particles; below they are zeroed.)
+                    let velocities = std::mem::take(&mut self.state.velocities);
+                    self.state = State {
+                        positions_prev: before.positions.clone(),
+                        velocities,
+                        ..before
+                    };
+                }
+                // Substeps count as one step of dt.
+                self.state.step = step + 1;
+                self.state.time = time + self.dt;
+                r
+            }
+        };
         self.wall_seconds += t.elapsed().as_secs_f64();
         for (total, s) in self.stage_seconds.iter_mut().zip(r.stages) {
             *total += s;
@@ -223,16 +298,103 @@ impl Simulation {
                 worst_particles: worst,
             });
         }
+        self.close_seams();
         self.max_contacts = self.max_contacts.max(r.contacts);
         self.corrected_total += r.corrected as u64;
+        if let Integrator::Implicit(settings) = self.integrator {
+            let t = &mut self.solve;
+            t.iterations += r.iterations as u64;
+            t.max_iterations = t.max_iterations.max(r.iterations);
+            t.max_residual = t.max_residual.max(r.residual);
+            t.capped_steps += (r.iterations >= settings.max_iterations) as u64;
+        }
         let per_kg = r.kinetic_energy / self.model.total_mass();
-        if per_kg < self.settle.kinetic_energy {
+        let sewing = self
+            .model
+            .seams
+            .sewing(self.state.time, &self.state.seams_closed_at);
+        if per_kg < self.settle.kinetic_energy && !sewing {
             self.calm_time += self.dt;
         } else {
             self.calm_time = 0.0;
         }
         self.last = r;
         r
+    }
+
+    /// One implicit step of `dt` [s], split in two halves (recursively, at
+    /// most [`MAX_SPLITS`] times) when it changes an edge's length by more
+    /// than [`MAX_STRAIN_CHANGE`] of its rest length or stops being finite:
+    /// one Newton step is trusted only while the deformation it makes is
+    /// small, where its linearisation holds (a collision correction that
+    /// holds a particle back while its neighbours move on is where it fails:
+    /// sewing around an armpit, measured).
+    fn advance(&mut self, dt: f64, depth: u32) -> StepReport {
+        let keep = (depth < MAX_SPLITS).then(|| self.state.clone());
+        let mut r = solver::step(
+            &self.model,
+            &mut self.state,
+            &mut self.scratch,
+            dt,
+            &self.integrator,
+        );
+        let Some(before) = keep else {
+            return r;
+        };
+        let (x, x0) = (&self.state.positions, &self.state.positions_prev);
+        let far = r.finite
+            && self.model.edges.iter().any(|&([a, b], rest)| {
+                let (a, b) = (a as usize, b as usize);
+                let change = (x[a] - x[b]).length() - (x0[a] - x0[b]).length();
+                change.abs() > MAX_STRAIN_CHANGE * rest
+            });
+        if r.finite && !far {
+            return r;
+        }
+        let spent = r.stages;
+        self.state = before;
+        self.substeps += 1;
+        let first = self.advance(0.5 * dt, depth + 1);
+        if !first.finite {
+            return first;
+        }
+        r = self.advance(0.5 * dt, depth + 1);
+        for (k, total) in r.stages.iter_mut().enumerate() {
+            *total += first.stages[k] + spent[k];
+        }
+        r.iterations += first.iterations;
+        r.residual = r.residual.max(first.residual);
+        r.corrected += first.corrected;
+        r
+    }
+
+    /// Joins the open seams whose pairs are all within the joining gap.
+    fn close_seams(&mut self) {
+        let seams = &self.model.seams;
+        for (s, closed_at) in self.state.seams_closed_at.iter_mut().enumerate() {
+            if closed_at.is_none() && seams.gap(s, &self.state.positions) <= seams.join_gap {
+                *closed_at = Some(self.state.time);
+            }
+        }
+    }
+
+    /// Per seam: name, lengths, current gap, closed or not.
+    pub fn seam_reports(&self) -> Vec<SeamReport> {
+        let seams = &self.model.seams;
+        (0..seams.len())
+            .map(|s| {
+                let gap = seams.gap(s, &self.state.positions);
+                SeamReport {
+                    name: seams.names[s].clone(),
+                    length_m: seams.lengths[s][0],
+                    other_length_m: seams.lengths[s][1],
+                    pairs: (seams.starts[s + 1] - seams.starts[s]) as usize,
+                    gap_m: gap,
+                    closed: gap <= seams.close_gap,
+                    joined_at_s: self.state.seams_closed_at[s],
+                }
+            })
+            .collect()
     }
 
     /// Steps `n` times (stops early on a blow-up), calling `progress` after each.
@@ -357,6 +519,23 @@ impl Simulation {
                 .map(|p| p.y)
                 .fold(f64::INFINITY, f64::min),
             state_hash: format!("{:016x}", self.state.hash()),
+            solver: self.integrator.name(),
+            seams: self.seam_reports(),
+            linear_solve: match self.integrator {
+                Integrator::Leapfrog => None,
+                Integrator::Implicit(settings) => Some(LinearSolveReport {
+                    tolerance: settings.tolerance,
+                    max_iterations_setting: settings.max_iterations,
+                    iterations: self.solve.iterations,
+                    mean_iterations: self.solve.iterations as f64 / self.state.step.max(1) as f64,
+                    max_iterations: self.solve.max_iterations,
+                    max_residual: self.solve.max_residual,
+                    capped_steps: self.solve.capped_steps,
+                    split_steps: self.substeps,
+                    last_iterations: self.last.iterations,
+                    last_residual: self.last.residual,
+                }),
+            },
             blow_up: self.blow_up.clone(),
         }
     }
@@ -428,4 +607,45 @@ pub struct RunReport {
     /// hashes, equal results (e.g. a resumed run and its uninterrupted twin).
     pub state_hash: String,
     pub blow_up: Option<BlowUp>,
+    /// "leapfrog" or "implicit".
+    pub solver: &'static str,
+    /// Per seam (empty without seams).
+    pub seams: Vec<SeamReport>,
+    /// The implicit solver's CG solves; absent for leapfrog.
+    pub linear_solve: Option<LinearSolveReport>,
+}
+
+/// One seam at the end of a run (report.json `seams`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SeamReport {
+    pub name: String,
+    /// Rest length of its first edge [m].
+    pub length_m: f64,
+    /// Rest length of its second edge [m] (differs by the ease).
+    pub other_length_m: f64,
+    pub pairs: usize,
+    /// Largest distance between paired particles [m].
+    pub gap_m: f64,
+    /// The gap is within the closing gap.
+    pub closed: bool,
+    /// When the seam first closed and was joined [s], if it did.
+    pub joined_at_s: Option<f64>,
+}
+
+/// The implicit solver's linear solves over a run (report.json `linear_solve`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LinearSolveReport {
+    pub tolerance: f64,
+    pub max_iterations_setting: u32,
+    /// CG iterations, all steps.
+    pub iterations: u64,
+    pub mean_iterations: f64,
+    pub max_iterations: u32,
+    pub max_residual: f64,
+    /// Steps whose solve stopped at the cap before the tolerance.
+    pub capped_steps: u64,
+    /// Times a step was split in halves (it moved a particle too far).
+    pub split_steps: u64,
+    pub last_iterations: u32,
+    pub last_residual: f64,
 }

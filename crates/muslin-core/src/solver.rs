@@ -19,7 +19,8 @@
 use crate::collision::query::FaceHit;
 use crate::collision::{Contact, ObjectHit};
 use crate::fabric::Friction;
-use crate::forces::{compute_forces, job_len, ForceScratch};
+use crate::forces::{compute_forces, job_len, ForceScratch, Surroundings};
+use crate::implicit::{self, friction_velocity, ImplicitScratch, ImplicitSettings};
 use crate::model::Model;
 use crate::state::{deterministic_sum, State};
 use glam::DVec3;
@@ -42,6 +43,11 @@ pub struct StepReport {
     pub kinetic_energy: f64,
     /// Seconds spent in each of [`STAGES`].
     pub stages: [f64; 4],
+    /// Implicit solver: CG iterations of the step's linear solve (0 for
+    /// leapfrog).
+    pub iterations: u32,
+    /// Implicit solver: the solve's final relative residual.
+    pub residual: f64,
     /// False when a force or position stopped being finite: the step was
     /// undone (positions are those before it, velocities zero).
     pub finite: bool,
@@ -52,6 +58,7 @@ pub struct StepReport {
 pub struct Scratch {
     forces: Vec<DVec3>,
     force_scratch: ForceScratch,
+    implicit: ImplicitScratch,
     hits: Vec<Option<ObjectHit>>,
     /// Per particle, a lower bound of its distance to every object face
     /// beyond the thickness [m], shrunk by each step's travel; the search is
@@ -64,8 +71,36 @@ pub struct Scratch {
 /// out of one face into a neighbour, in a concave corner).
 const MAX_CORRECTIONS: usize = 3;
 
-/// Advances `state` by one leapfrog step of `dt` [s].
-pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) -> StepReport {
+/// How velocities and positions are advanced, chosen per scene; the forces
+/// before and the collision stages after are the same for both.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "solver", rename_all = "snake_case")]
+pub enum Integrator {
+    /// The paper's explicit leapfrog (method.md): the default.
+    #[default]
+    Leapfrog,
+    /// Backward Euler with a Newton step and PCG ([`crate::implicit`]), for
+    /// large steps with stiff fabrics.
+    Implicit(ImplicitSettings),
+}
+
+impl Integrator {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Integrator::Leapfrog => "leapfrog",
+            Integrator::Implicit(_) => "implicit",
+        }
+    }
+}
+
+/// Advances `state` by one step of `dt` [s].
+pub fn step(
+    model: &Model,
+    state: &mut State,
+    scratch: &mut Scratch,
+    dt: f64,
+    integrator: &Integrator,
+) -> StepReport {
     let n = model.particle_count();
     let mut report = StepReport {
         finite: true,
@@ -75,20 +110,60 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
     scratch.hits.resize(n, None);
 
     let t0 = Instant::now();
+    // Garment assembly sews first (weightless, damped), then drapes.
+    let around = Surroundings::at(model, state.time, &state.seams_closed_at);
     compute_forces(
         model,
         &state.positions,
         &state.velocities,
+        around,
+        &state.seams_closed_at,
         &mut scratch.force_scratch,
         &mut scratch.forces,
     );
     let t1 = Instant::now();
     report.stages[0] = (t1 - t0).as_secs_f64();
 
-    let thickness = model.fabric.thickness;
-    let friction = model.fabric.friction;
-    let forces = &scratch.forces;
-    let all_finite = state
+    let all_finite = match integrator {
+        Integrator::Leapfrog => leapfrog(model, state, &scratch.forces, around.friction, dt),
+        Integrator::Implicit(settings) => {
+            let solve = implicit::integrate(
+                model,
+                state,
+                &scratch.forces,
+                &mut scratch.implicit,
+                settings,
+                around,
+                dt,
+            );
+            report.iterations = solve.iterations;
+            report.residual = solve.residual;
+            solve.finite
+        }
+    };
+    let t2 = Instant::now();
+    report.stages[1] = (t2 - t1).as_secs_f64();
+    if !all_finite {
+        state.positions.copy_from_slice(&state.positions_prev);
+        state.velocities.fill(DVec3::ZERO);
+        report.finite = false;
+        return report;
+    }
+    collide(model, state, scratch, dt, &mut report, t2);
+    report
+}
+
+/// The leapfrog update, with sliding and friction for contacts; returns
+/// whether every force and position stayed finite.
+fn leapfrog(
+    model: &Model,
+    state: &mut State,
+    forces: &[DVec3],
+    friction: Friction,
+    dt: f64,
+) -> bool {
+    let n = model.particle_count();
+    state
         .positions
         .par_iter_mut()
         .zip(state.positions_prev.par_iter_mut())
@@ -113,38 +188,15 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
                 let f_n = f.dot(normal);
                 if f_n < 0.0 {
                     // Sliding (method.md): the force is replaced by its
-                    // projection on the face's plane; the particle keeps no
-                    // velocity into the face.
+                    // projection on the face's plane, less friction; the
+                    // particle keeps no velocity into the face.
                     let pressing = -f_n;
                     *normal_force = pressing;
                     let f_t = f - normal * f_n;
                     let v_n = v.dot(normal).max(0.0);
                     let v_t = *v - normal * v.dot(normal);
-                    v_new = match friction {
-                        // F_res = F_int − F_fr, |F_fr| = fraction × |F_int|.
-                        Friction::Paper { fraction } => {
-                            normal * v_n + v_t + f_t * ((1.0 - fraction) * dt * w)
-                        }
-                        // Coulomb, at velocity level so friction never
-                        // reverses the motion: stick while the tangential
-                        // velocity it would reach is within μ_s N h / m of
-                        // zero, else slow it by μ_k N h / m.
-                        Friction::Coulomb {
-                            static_coefficient,
-                            kinetic_coefficient,
-                        } => {
-                            let trial = v_t + f_t * (dt * w);
-                            let speed = trial.length();
-                            let v_t_new = if speed <= static_coefficient * pressing * dt * w {
-                                DVec3::ZERO
-                            } else {
-                                trial
-                                    * (1.0 - kinetic_coefficient * pressing * dt * w / speed)
-                                        .max(0.0)
-                            };
-                            normal * v_n + v_t_new
-                        }
-                    };
+                    let trial = v_t + f_t * (dt * w);
+                    v_new = normal * v_n + friction_velocity(friction, v_t, trial, pressing, dt, w);
                 } else {
                     *contact = None; // pulled off the face
                 }
@@ -153,16 +205,21 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
             *x += v_new * dt;
             x.is_finite() && f.is_finite()
         })
-        .reduce(|| true, |a, b| a && b);
-    let t2 = Instant::now();
-    report.stages[1] = (t2 - t1).as_secs_f64();
-    if !all_finite {
-        state.positions.copy_from_slice(&state.positions_prev);
-        state.velocities.fill(DVec3::ZERO);
-        report.finite = false;
-        return report;
-    }
+        .reduce(|| true, |a, b| a && b)
+}
 
+/// The paper's two collision stages on the step just integrated, and the
+/// step's statistics.
+fn collide(
+    model: &Model,
+    state: &mut State,
+    scratch: &mut Scratch,
+    dt: f64,
+    report: &mut StepReport,
+    t2: Instant,
+) {
+    let n = model.particle_count();
+    let thickness = model.fabric.thickness;
     // Detection: the hits of this step's trajectories.
     let hits = &mut scratch.hits;
     scratch.safe.resize(n, 0.0);
@@ -287,7 +344,6 @@ pub fn step(model: &Model, state: &mut State, scratch: &mut Scratch, dt: f64) ->
     report.kinetic_energy = deterministic_sum(n, |i| 0.5 * model.mass[i] * v[i].length_squared());
     state.time += dt;
     state.step += 1;
-    report
 }
 
 /// The correction (method.md): onto the face normal, at distance `thickness`

@@ -21,6 +21,9 @@ pub struct State {
     pub last_contacts: Vec<Option<Contact>>,
     /// Normal contact force on each particle in the last step [N].
     pub contact_forces: Vec<f64>,
+    /// Per seam, the simulated time it closed at [s], if it has.
+    #[serde(default)]
+    pub seams_closed_at: Vec<Option<f64>>,
     /// Simulated time [s].
     pub time: f64,
     /// Steps taken.
@@ -37,6 +40,7 @@ impl State {
             contacts: vec![None; n],
             last_contacts: vec![None; n],
             contact_forces: vec![0.0; n],
+            seams_closed_at: vec![None; model.seams.len()],
             time: 0.0,
             step: 0,
         }

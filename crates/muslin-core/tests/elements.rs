@@ -1,7 +1,7 @@
 //! The fabric elements reproduce the continuum quantities they stand for,
 //! per unit of fabric, at any spacing.
 
-use muslin_core::forces::{compute_forces, ForceScratch};
+use muslin_core::forces::{compute_forces, ForceScratch, Surroundings};
 use muslin_core::{Contour, DVec2, DVec3, Fabric, ModelBuilder, Piece, Placement};
 
 fn sheet(size: f64, spacing: f64, fabric: Fabric) -> muslin_core::Model {
@@ -76,10 +76,13 @@ fn uniaxial_stretch_force_is_stiffness_times_strain_per_width() {
         let mut forces = vec![DVec3::ZERO; n];
         let mut gravity_free = model.clone();
         gravity_free.gravity = DVec3::ZERO;
+        let around = Surroundings::at(&gravity_free, 0.0, &[]);
         compute_forces(
             &gravity_free,
             &stretched,
             &vec![DVec3::ZERO; n],
+            around,
+            &[],
             &mut ForceScratch::default(),
             &mut forces,
         );

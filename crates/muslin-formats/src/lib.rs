@@ -17,6 +17,7 @@ pub mod pattern;
 mod ply;
 pub mod scene;
 pub mod scenes;
+pub mod sew;
 pub mod solid;
 mod stl;
 pub mod svg;

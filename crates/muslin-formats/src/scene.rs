@@ -14,8 +14,10 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec2, DVec3};
+use muslin_core::implicit::ImplicitSettings;
 use muslin_core::piece::MAX_PIECE_PARTICLES;
 use muslin_core::shapes::{self, DressFormMeasurements};
+use muslin_core::solver::Integrator;
 use muslin_core::{
     Contour, Fabric, GridSpec, ModelBuilder, ModelError, Piece, Pins, Placement, SettleCriterion,
     TriMesh,
@@ -30,6 +32,9 @@ use crate::solid::{read_solid, ImportOptions, LengthUnit, UpAxis};
 
 /// Largest default step [s]: the demo's 1/600 s.
 pub const MAX_DEFAULT_DT: f64 = 1.0 / 600.0;
+
+/// Default step of the implicit solver [s].
+pub const DEFAULT_IMPLICIT_DT: f64 = 1.0 / 100.0;
 
 /// Steps cap of `until = "settled"` when `max_steps` is not given.
 pub const DEFAULT_MAX_STEPS: u64 = 10_000;
@@ -138,6 +143,9 @@ struct SimulationSpec {
     #[serde(default)]
     frames_every: u64,
     settle: Option<SettleSpec>,
+    /// "leapfrog" (default) or "implicit".
+    solver: Option<Spanned<String>>,
+    implicit: Option<Spanned<ImplicitSettings>>,
 }
 
 #[derive(Deserialize)]
@@ -353,6 +361,42 @@ impl SceneFile {
             }
         })?;
 
+        let integrator = match (
+            sim.solver.as_ref().map(|s| s.get_ref().as_str()),
+            &sim.implicit,
+        ) {
+            (None | Some("leapfrog"), None) => Integrator::Leapfrog,
+            (None | Some("leapfrog"), Some(i)) => {
+                return Err(ctx.at(
+                    &i.span(),
+                    "simulation.implicit: these settings need `solver = \"implicit\"`",
+                ))
+            }
+            (Some("implicit"), settings) => {
+                let settings = settings.as_ref().map(|s| *s.get_ref()).unwrap_or_default();
+                if !(settings.tolerance.is_finite() && settings.tolerance > 0.0)
+                    || settings.max_iterations == 0
+                {
+                    return Err(ctx.at(
+                        &sim_span,
+                        "simulation.implicit: tolerance must be a positive number and \
+                         max_iterations at least 1",
+                    ));
+                }
+                Integrator::Implicit(settings)
+            }
+            (Some(other), _) => {
+                let span = sim
+                    .solver
+                    .as_ref()
+                    .map(|s| s.span())
+                    .unwrap_or(sim_span.clone());
+                return Err(ctx.at(
+                    &span,
+                    format!("simulation.solver: expected \"leapfrog\" or \"implicit\", found \"{other}\""),
+                ));
+            }
+        };
         let dt = match sim.dt {
             Some(dt) if dt.is_finite() && dt > 0.0 => dt,
             Some(dt) => {
@@ -361,7 +405,10 @@ impl SceneFile {
                     format!("simulation.dt must be a positive number of seconds, got {dt}"),
                 ))
             }
-            None => model.stable_step_estimate().min(MAX_DEFAULT_DT),
+            None => match integrator {
+                Integrator::Leapfrog => model.stable_step_estimate().min(MAX_DEFAULT_DT),
+                Integrator::Implicit(_) => DEFAULT_IMPLICIT_DT,
+            },
         };
         let until_settled = match &sim.until {
             Some(u) if u.get_ref() == "settled" => true,
@@ -424,6 +471,7 @@ impl SceneFile {
             settle,
             frames_every: sim.frames_every,
             imports,
+            integrator,
         })
     }
 }

@@ -7,9 +7,10 @@
 use crate::solid::{read_solid, ImportOptions, ImportReport, LengthUnit, UpAxis};
 use crate::FormatError;
 use muslin_core::shapes::{self, DressFormMeasurements};
+use muslin_core::solver::Integrator;
 use muslin_core::{
-    Contour, DVec3, Fabric, Friction, GridSpec, ModelBuilder, Piece, Placement, SettleCriterion,
-    TriMesh,
+    Contour, DVec3, Fabric, Friction, GridSpec, Model, ModelBuilder, Piece, Placement,
+    SettleCriterion, Simulation, TriMesh,
 };
 use std::path::PathBuf;
 
@@ -35,6 +36,18 @@ pub struct BuiltScene {
     pub frames_every: u64,
     /// What reading each object file found and repaired.
     pub imports: Vec<(String, ImportReport)>,
+    pub integrator: Integrator,
+}
+
+impl BuiltScene {
+    /// A simulation of `model` (built from this scene) with the scene's
+    /// step, integrator and settle criterion.
+    pub fn simulation(&self, model: Model) -> Simulation {
+        let mut sim = Simulation::new(model, self.dt);
+        sim.integrator = self.integrator;
+        sim.settle = self.settle;
+        sim
+    }
 }
 
 /// Where the shared third-party assets are: `$MUSLIN_ASSETS`, else
@@ -65,7 +78,8 @@ pub fn asset_path(relative: &str) -> Result<PathBuf, FormatError> {
     }
 }
 
-fn load(relative: &str, unit: LengthUnit) -> Result<(TriMesh, ImportReport), FormatError> {
+/// Reads an asset (see [`asset_path`]) as a solid, +Y up.
+pub fn load(relative: &str, unit: LengthUnit) -> Result<(TriMesh, ImportReport), FormatError> {
     read_solid(
         &asset_path(relative)?,
         &ImportOptions::new(unit, UpAxis::PosY),
@@ -138,6 +152,7 @@ pub fn demo() -> BuiltScene {
         settle: SettleCriterion::default(),
         frames_every: 25,
         imports: Vec::new(),
+        integrator: Integrator::Leapfrog,
     }
 }
 
@@ -160,6 +175,19 @@ pub fn peers() -> Result<BuiltScene, FormatError> {
         settle: SettleCriterion::default(),
         frames_every: 0,
         imports: vec![("sphere".into(), report)],
+        integrator: Integrator::Leapfrog,
+    })
+}
+
+/// The peers' scene with the implicit solver at 1/60 s: 100 steps, the
+/// simulated time of the 1 000 leapfrog steps (issue "implicit solver").
+pub fn peers_implicit() -> Result<BuiltScene, FormatError> {
+    Ok(BuiltScene {
+        name: "peers_sphere_implicit".into(),
+        dt: 1.0 / 60.0,
+        plan: StepPlan::Fixed(100),
+        integrator: Integrator::Implicit(Default::default()),
+        ..peers()?
     })
 }
 
@@ -180,6 +208,7 @@ pub fn torso(grid: GridSpec) -> BuiltScene {
         settle: SettleCriterion::default(),
         frames_every: 0,
         imports: Vec::new(),
+        integrator: Integrator::Leapfrog,
     }
 }
 
@@ -210,6 +239,7 @@ pub fn chair_sized(
         settle: SettleCriterion::default(),
         frames_every: 0,
         imports: vec![(name, report)],
+        integrator: Integrator::Leapfrog,
     })
 }
 
@@ -228,5 +258,6 @@ pub fn scaling(particles: usize, faces: usize) -> BuiltScene {
         settle: SettleCriterion::default(),
         frames_every: 0,
         imports: Vec::new(),
+        integrator: Integrator::Leapfrog,
     }
 }

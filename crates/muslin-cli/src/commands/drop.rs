@@ -8,6 +8,7 @@
 
 use super::{check_blow_up, positive, say, simulate, summary_line, Common};
 use crate::error::CliError;
+use muslin_core::solver::Integrator;
 use muslin_core::{DVec3, ModelBuilder, SettleCriterion};
 use muslin_formats::scenes::{self, BuiltScene, StepPlan};
 use muslin_formats::{read_solid, ImportOptions, LengthUnit, UpAxis};
@@ -121,6 +122,7 @@ pub fn run(args: &DropArgs, quiet: bool) -> Result<(), CliError> {
         settle: SettleCriterion::default(),
         frames_every: 0,
         imports: vec![(name, import)],
+        integrator: Integrator::Leapfrog,
     };
     let common = Common {
         out: args.out.clone(),

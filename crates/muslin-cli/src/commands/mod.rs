@@ -6,6 +6,7 @@ pub mod drop;
 pub mod render;
 pub mod resume;
 pub mod run;
+pub mod sew;
 pub mod view;
 
 use crate::error::{exit, CliError};
@@ -49,8 +50,7 @@ pub fn simulate(
         None => scene.builder.build()?,
     };
     output::prepare_dir(&common.out, scene.frames_every > 0)?;
-    let mut sim = Simulation::new(model, scene.dt);
-    sim.settle = scene.settle;
+    let mut sim = scene.simulation(model);
     let mut frames = FrameWriter::new(&common.out, scene.frames_every);
     let (planned, until_settled) = match scene.plan {
         StepPlan::Fixed(n) => (n, false),

@@ -1,0 +1,194 @@
+//! Seams: the particles of two sewn edges, paired one to one (both edges are
+//! sampled with the same count, so a difference in length — ease — spreads
+//! evenly along the seam), pulled together and then held.
+//!
+//! Each pair `(a, b)` is a zero-length spring of stiffness `k` [N/m]
+//! between the two particles. While the seam is open its force is bounded:
+//! the seam pulls with at most the line force `ε_pull k_fabric` [N/m] along
+//! its length (each pair its share, the pair spacing times that), the
+//! tension that strains the fabric beside it by `ε_pull`, and at most the
+//! force that accelerates the lighter particle at `a_max`: pieces placed
+//! far apart are drawn in steadily, the whole panel following, rather than
+//! their edges being torn off or thrown. Once every pair of the seam is within the closing gap the
+//! seam is closed for good: the bound is lifted and the spring holds the two
+//! edges joined, with a gap of the fabric's own stretch under the load.
+//! (Joining happens at [`Sewing::join_gap`], a little wider than the
+//! reported closing gap, so the last millimetres are the spring's.)
+//! `k` is the fabric's larger stretch stiffness times a factor, so a closed
+//! seam is about as stiff as the cloth beside it, at any spacing, and
+//! leapfrog's stable step is unchanged.
+
+use serde::{Deserialize, Serialize};
+
+/// How seams are sewn. SI units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sewing {
+    /// An open seam pulls with at most the tension that strains the fabric
+    /// this much (dimensionless).
+    pub pull_strain: f64,
+    /// …and gives no particle more than this acceleration [m/s²] (a flat
+    /// edge pulled out of its plane meets no membrane stiffness until it
+    /// has moved: the bound keeps one step from throwing it).
+    pub max_acceleration: f64,
+    /// Pair stiffness as a multiple of the fabric's larger stretch stiffness
+    /// (dimensionless).
+    pub stiffness_factor: f64,
+    /// A seam counts as closed (in the report) when all its pairs are this
+    /// close [m].
+    pub close_gap: f64,
+    /// A seam is joined — its bound lifted, held like a closed one — once
+    /// all its pairs are this close [m] (the last millimetres are the
+    /// unbounded spring's).
+    pub join_gap: f64,
+    /// Gravity while seams are still open, as a fraction of full gravity:
+    /// garment CAD sews first and drapes after (0 = sew weightless).
+    pub gravity_while_sewing: f64,
+    /// Extra medium damping while seams are still open [1/s]: sewing is a
+    /// slow, guided process, not a snap (a particle pulled at the
+    /// acceleration bound moves at most `a_max / damping`).
+    pub damping_while_sewing: f64,
+    /// Pieces slide into place without friction while sewing (the fabric's
+    /// friction acts from the drape on): measured, friction 0.5 held the
+    /// shirt's shoulder seams 15 cm open on mean_all.
+    pub frictionless_sewing: bool,
+    /// The sewing stage ends after this much simulated time [s] even with
+    /// seams still open; after it every seam holds as a closed one does
+    /// (unbounded), and an open one is reported with its gap.
+    pub max_sewing_time: f64,
+}
+
+impl Default for Sewing {
+    /// 5 % pull, ×1, 3 mm (the assembly issue's closed-seam tolerance),
+    /// weightless sewing for at most 3 s.
+    fn default() -> Self {
+        Sewing {
+            pull_strain: 0.2,
+            max_acceleration: 1000.0,
+            stiffness_factor: 1.0,
+            close_gap: 0.003,
+            join_gap: 0.01,
+            gravity_while_sewing: 0.0,
+            damping_while_sewing: 4.0,
+            frictionless_sewing: true,
+            max_sewing_time: 3.0,
+        }
+    }
+}
+
+impl Sewing {
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("pull_strain", self.pull_strain),
+            ("max_acceleration", self.max_acceleration),
+            ("stiffness_factor", self.stiffness_factor),
+            ("close_gap", self.close_gap),
+            ("join_gap", self.join_gap),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("sewing.{name} must be a positive number, got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("gravity_while_sewing", self.gravity_while_sewing),
+            ("damping_while_sewing", self.damping_while_sewing),
+            ("max_sewing_time", self.max_sewing_time),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("sewing.{name} must be zero or positive, got {v}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A particle of a piece's outline, for the builder: the piece's index and
+/// the index of the point in its contour's outer ring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OutlinePoint {
+    pub piece: usize,
+    pub point: usize,
+}
+
+/// A seam as the builder takes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeamSpec {
+    pub name: String,
+    pub pairs: Vec<[OutlinePoint; 2]>,
+    /// Rest lengths of its two edges [m].
+    pub lengths: [f64; 2],
+}
+
+/// The model's seams: pairs of global particle indices.
+#[derive(Clone, Debug, Default)]
+pub struct Seams {
+    pub names: Vec<String>,
+    /// Rest lengths of each seam's two edges [m].
+    pub lengths: Vec<[f64; 2]>,
+    /// `starts[s]..starts[s + 1]` are seam s's pairs.
+    pub starts: Vec<u32>,
+    pub pairs: Vec<[u32; 2]>,
+    /// The seam of each pair.
+    pub seam_of: Vec<u32>,
+    /// Per pair: spring stiffness [N/m], force bound while open [N].
+    pub stiffness: Vec<f64>,
+    pub max_force: Vec<f64>,
+    pub close_gap: f64,
+    pub join_gap: f64,
+    pub gravity_while_sewing: f64,
+    pub damping_while_sewing: f64,
+    pub frictionless_sewing: bool,
+    pub max_sewing_time: f64,
+}
+
+impl Seams {
+    /// Whether a state at `time` [s] with these closing times is still in
+    /// the sewing stage: some seam open, within the stage's time.
+    pub fn sewing(&self, time: f64, closed_at: &[Option<f64>]) -> bool {
+        !self.is_empty() && time < self.max_sewing_time && closed_at.iter().any(Option::is_none)
+    }
+
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// The force on pair p's first particle [N] (the second gets its
+    /// negative), and its Jacobian `−∂F/∂x_a` [N/m]: `k I` below the bound or
+    /// once closed; when the bound holds, the constant-magnitude pull's
+    /// `(F_max/|d|)(I − d̂ d̂ᵀ)` — no stiffness along the seam's gap, so an
+    /// implicit step does not jump the gap in one go.
+    #[inline]
+    pub fn pair_force(
+        &self,
+        p: usize,
+        positions: &[glam::DVec3],
+        closed: bool,
+    ) -> (glam::DVec3, glam::DMat3) {
+        let [a, b] = self.pairs[p];
+        let d = positions[a as usize] - positions[b as usize];
+        let k = self.stiffness[p];
+        let length = d.length();
+        if closed || k * length <= self.max_force[p] {
+            (-d * k, glam::DMat3::from_diagonal(glam::DVec3::splat(k)))
+        } else {
+            let n = d / length;
+            let s = self.max_force[p] / length;
+            let jacobian =
+                (glam::DMat3::IDENTITY - glam::DMat3::from_cols(n * n.x, n * n.y, n * n.z)) * s;
+            (-n * self.max_force[p], jacobian)
+        }
+    }
+
+    /// Largest pair distance of seam s [m].
+    pub fn gap(&self, s: usize, positions: &[glam::DVec3]) -> f64 {
+        let (a, b) = (self.starts[s] as usize, self.starts[s + 1] as usize);
+        self.pairs[a..b]
+            .iter()
+            .map(|[i, j]| (positions[*i as usize] - positions[*j as usize]).length())
+            .fold(0.0, f64::max)
+    }
+}

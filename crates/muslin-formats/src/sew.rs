@@ -1,0 +1,134 @@
+//! Sewing scenes: a pattern assembled on a body with the defaults of
+//! `muslin sew` (fabric, spacing, solver, settle criterion).
+
+use std::path::Path;
+
+use muslin_core::assembly::assemble;
+use muslin_core::implicit::ImplicitSettings;
+use muslin_core::pattern::Pattern;
+use muslin_core::solver::Integrator;
+use muslin_core::{Fabric, ModelBuilder, SettleCriterion, TriMesh};
+
+use crate::error::FormatError;
+use crate::scenes::{BuiltScene, StepPlan};
+use crate::solid::ImportReport;
+
+/// Defaults of a sewing run.
+#[derive(Clone, Debug)]
+pub struct SewOptions {
+    /// Particle spacing [m].
+    pub spacing: f64,
+    pub fabric: Fabric,
+    /// Step [s].
+    pub dt: f64,
+    /// Simulated time at most [s].
+    pub max_time: f64,
+    pub settle: SettleCriterion,
+}
+
+impl Default for SewOptions {
+    /// 1 cm spacing, [`sewing_fabric`], the implicit solver at 1/60 s, at
+    /// most 10 s of simulated time, the engine's settle criterion.
+    fn default() -> Self {
+        SewOptions {
+            spacing: 0.01,
+            fabric: sewing_fabric(),
+            dt: 1.0 / 60.0,
+            max_time: 10.0,
+            settle: SettleCriterion::default(),
+        }
+    }
+}
+
+/// The default garment fabric: a cotton/polyester interlock knit as measured
+/// by Wang, Ramamoorthi & O'Brien 2011 ("gray-interlock", t-shirt, 60 %
+/// cotton): 187 g/m², 16.6 / 34.5 N/m warp/weft and 36.9 N/m shear at small
+/// strain, bending 2.3e-5 N·m (warp/bias mean); 1 mm thick (GarmentCode's
+/// simulator setting), friction 0.5.
+pub fn sewing_fabric() -> Fabric {
+    Fabric {
+        density: 0.187,
+        thickness: 0.001,
+        stretch_warp: 16.6,
+        stretch_weft: 34.5,
+        shear: 36.9,
+        bending: 2.3e-5,
+        stretch_damping: 0.002,
+        damping: 0.5,
+        ..Fabric::default()
+    }
+}
+
+/// The pattern on `body` (named `body_name`), as a scene ready to run.
+pub fn sew_scene(
+    pattern: &Pattern,
+    pattern_path: &Path,
+    body_name: &str,
+    body: TriMesh,
+    import: Option<ImportReport>,
+    options: &SewOptions,
+) -> Result<BuiltScene, FormatError> {
+    let assembly = assemble(pattern, options.spacing)
+        .map_err(|e| FormatError::whole(pattern_path, e.to_string()))?;
+    if !assembly.unplaced.is_empty() {
+        let names: Vec<&str> = assembly
+            .unplaced
+            .iter()
+            .map(|&p| pattern.panels[p].name.as_str())
+            .collect();
+        return Err(FormatError::whole(
+            pattern_path,
+            format!(
+                "panels without a placement: {} (give each a position in a scene file)",
+                names.join(", ")
+            ),
+        ));
+    }
+    let mut builder = ModelBuilder::new(options.fabric.clone()).object(body_name, body);
+    builder.pieces = assembly.pieces;
+    builder.seams = assembly.seams;
+    builder.travel_hint = 0.05;
+    Ok(BuiltScene {
+        name: pattern.name.clone(),
+        builder,
+        dt: options.dt,
+        plan: StepPlan::UntilSettled {
+            max_steps: (options.max_time / options.dt).ceil() as u64,
+        },
+        settle: options.settle,
+        frames_every: 0,
+        imports: import
+            .map(|r| (body_name.to_string(), r))
+            .into_iter()
+            .collect(),
+        integrator: Integrator::Implicit(ImplicitSettings::default()),
+    })
+}
+
+/// The assembly benchmark (issues "assembly" and "implicit solver"): the
+/// GarmentCode shirt on `bodies/mean_all.obj` at 1 cm with [`sewing_fabric`],
+/// to settled; with `leapfrog`, the same with leapfrog at its stable step.
+pub fn benchmark_shirt(leapfrog: bool) -> Result<BuiltScene, FormatError> {
+    let path = crate::scenes::asset_path("patterns/garmentcode/shirt_mean_specification.json")?;
+    let pattern = crate::read_pattern(&path)?;
+    let (body, report) = crate::scenes::load("bodies/mean_all.obj", crate::LengthUnit::Metre)?;
+    let options = SewOptions::default();
+    let mut scene = sew_scene(&pattern, &path, "mean_all", body, Some(report), &options)?;
+    scene.name = "sew_shirt".into();
+    if leapfrog {
+        let pieces_only = ModelBuilder {
+            objects: Vec::new(),
+            ..scene.builder.clone()
+        };
+        let dt = pieces_only
+            .build()
+            .map_err(|e| FormatError::whole(&path, e.to_string()))?
+            .stable_step_estimate();
+        scene.integrator = Integrator::Leapfrog;
+        scene.dt = dt;
+        scene.plan = StepPlan::UntilSettled {
+            max_steps: (options.max_time / dt).ceil() as u64,
+        };
+    }
+    Ok(scene)
+}

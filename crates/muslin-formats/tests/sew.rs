@@ -1,0 +1,112 @@
+//! Garment assembly on the body the patterns were drafted for
+//! (`bodies/mean_all.obj`): every seam closed, nothing inside the body,
+//! settled, and the garment where it belongs. At 2 cm spacing to keep the
+//! test short (the benchmark sews at 1 cm).
+
+use muslin_core::{Aabb, Simulation};
+use muslin_formats::scenes::{asset_path, load};
+use muslin_formats::sew::{sew_scene, SewOptions};
+use muslin_formats::{read_pattern, LengthUnit};
+
+fn sew(relative: &str) -> Simulation {
+    let path = asset_path(relative).unwrap();
+    let pattern = read_pattern(&path).unwrap();
+    let (body, report) = load("bodies/mean_all.obj", LengthUnit::Metre).unwrap();
+    let options = SewOptions {
+        spacing: 0.02,
+        ..SewOptions::default()
+    };
+    let scene = sew_scene(&pattern, &path, "body", body, Some(report), &options).unwrap();
+    let mut sim = scene.simulation(scene.builder.build().unwrap());
+    let settled = sim.run_until_settled(600, |_| {});
+    assert!(sim.blow_up.is_none(), "{relative}: {:?}", sim.blow_up);
+    assert!(settled, "{relative}: not settled in 10 s");
+    sim
+}
+
+/// Every seam within 3 mm, no particle inside the body, and the garment's
+/// top at the shoulders (mean_all's shoulders are at about 1.42 m): a top
+/// that slid down or fell would fail this.
+fn assert_top_assembled(relative: &str) {
+    let sim = sew(relative);
+    let r = sim.report();
+    let open: Vec<_> = r
+        .seams
+        .iter()
+        .filter(|s| !s.closed)
+        .map(|s| format!("{} {:.1} mm", s.name, 1e3 * s.gap_m))
+        .collect();
+    assert!(open.is_empty(), "{relative}: open seams {open:?}");
+    assert!(r.seams.iter().all(|s| s.gap_m <= 0.003));
+    assert_eq!(r.penetrations, 0, "{relative}");
+    let bounds = Aabb::from_points(sim.state.positions.iter().copied());
+    assert!(
+        bounds.max.y > 1.38 && bounds.max.y < 1.60,
+        "{relative}: top at {} m",
+        bounds.max.y
+    );
+    assert!(r.lowest_y_m > 0.8, "{relative}: hem at {} m", r.lowest_y_m);
+    println!(
+        "{relative}: {} particles, {} seams closed, {} steps ({:.2} s simulated), top {:.3} m, hem {:.3} m",
+        r.particles,
+        r.seams.len(),
+        r.steps,
+        r.simulated_time_s,
+        bounds.max.y,
+        r.lowest_y_m
+    );
+}
+
+#[test]
+fn garmentcode_shirt_assembles_on_mean_all() {
+    assert_top_assembled("patterns/garmentcode/shirt_mean_specification.json");
+}
+
+#[test]
+fn garmentcode_hoody_assembles_on_mean_all() {
+    assert_top_assembled("patterns/garmentcode/hoody_mean_specification.json");
+}
+
+#[test]
+fn garmentcodedata_tops_assemble_on_mean_all() {
+    for sample in ["rand_14JTBA2OBL", "rand_300PM233IZ", "rand_30G6XUUNDI"] {
+        assert_top_assembled(&format!(
+            "patterns/garmentcodedata/{sample}/{sample}_specification.json"
+        ));
+    }
+}
+
+#[test]
+fn a_pattern_without_placement_is_refused_by_name() {
+    use muslin_core::pattern::{Edge, Panel, Pattern};
+    use muslin_core::DVec2;
+    let square = |name: &str| {
+        let p = [(0.0, 0.0), (0.3, 0.0), (0.3, 0.3), (0.0, 0.3)].map(|(x, y)| DVec2::new(x, y));
+        Panel::new(
+            name,
+            (0..4)
+                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
+                .collect(),
+        )
+    };
+    let pattern = Pattern {
+        name: "unplaced".into(),
+        panels: vec![square("front"), square("back")],
+        ..Pattern::default()
+    };
+    let (body, _) = load("bodies/mean_all.obj", LengthUnit::Metre).unwrap();
+    let err = sew_scene(
+        &pattern,
+        std::path::Path::new("unplaced.svg"),
+        "body",
+        body,
+        None,
+        &SewOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("unplaced.svg") && err.contains("front, back"),
+        "{err}"
+    );
+}
