@@ -207,3 +207,42 @@ fn run_scene_whose_object_file_is_malformed() {
     .unwrap();
     run_rejects(&scene, "form.obj:2");
 }
+
+#[test]
+fn sew_rejects_a_malformed_pattern_with_its_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let pattern = dir.path().join("broken_specification.json");
+    std::fs::write(&pattern, "{\n  \"pattern\": {\n    \"panels\": [1, 2\n").unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "x").unwrap();
+    // The pattern is read first: the body need not exist.
+    let run = muslin(&[
+        "sew",
+        pattern.to_str().unwrap(),
+        "--body",
+        "missing.obj",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_rejected(&run, "broken_specification.json:", &out);
+}
+
+#[test]
+fn sew_rejects_a_bad_spacing_before_reading_anything() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "x").unwrap();
+    let run = muslin(&[
+        "sew",
+        "missing.json",
+        "--body",
+        "missing.obj",
+        "--spacing",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_rejected(&run, "--spacing", &out);
+}

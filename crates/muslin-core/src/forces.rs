@@ -41,9 +41,6 @@ pub struct Surroundings {
     pub gravity: DVec3,
     /// Medium damping [1/s].
     pub damping: f64,
-    /// In the sewing stage: open seams pull with a bounded force; after it
-    /// every seam holds like a closed one.
-    pub sewing: bool,
     /// Friction against the objects.
     pub friction: Friction,
 }
@@ -54,10 +51,9 @@ impl Surroundings {
         let seams = &model.seams;
         if seams.sewing(time, closed_at) {
             Surroundings {
-                gravity: model.gravity * seams.gravity_while_sewing,
-                damping: model.fabric.damping + seams.damping_while_sewing,
-                sewing: true,
-                friction: if seams.frictionless_sewing {
+                gravity: model.gravity * seams.sewing.gravity_while_sewing,
+                damping: model.fabric.damping + seams.sewing.damping_while_sewing,
+                friction: if seams.sewing.frictionless_sewing {
                     Friction::coulomb(0.0)
                 } else {
                     model.fabric.friction
@@ -67,7 +63,6 @@ impl Surroundings {
             Surroundings {
                 gravity: model.gravity,
                 damping: model.fabric.damping,
-                sewing: false,
                 friction: model.fabric.friction,
             }
         }
@@ -146,17 +141,14 @@ pub fn compute_forces(
         .with_min_len(job_len(bending.len()))
         .for_each(|(k, d)| *d = bending.curvature_vector(k, positions));
     let Surroundings {
-        gravity,
-        damping,
-        sewing,
-        ..
+        gravity, damping, ..
     } = around;
     // Seams (few pairs: one pass on this thread).
     let seams = &model.seams;
     scratch.seam.clear();
     scratch.seam.extend((0..seams.pairs.len()).map(|p| {
-        let held = !sewing || seams_closed_at[seams.seam_of[p] as usize].is_some();
-        seams.pair_force(p, positions, held).0
+        let joined = seams_closed_at[seams.seam_of[p] as usize].is_some();
+        seams.pair_force(p, positions, joined).0
     }));
     let seam = &scratch.seam;
     let corners = &scratch.corners;

@@ -211,7 +211,7 @@ pub(crate) fn friction_velocity(
 
 /// Replaces `state`'s velocities and positions by one backward-Euler step of
 /// `dt` [s] under the forces `forces` = f(x₀, v₀) [N] computed in `around`
-/// (whose medium damping and seam state the Jacobian uses); positions_prev gets
+/// (whose medium damping the Jacobian uses); positions_prev gets
 /// x₀. Contacts are updated (released where the face would pull) and
 /// contact_forces get the normal forces [N].
 pub(crate) fn integrate(
@@ -292,8 +292,8 @@ pub(crate) fn integrate(
     let seams = &model.seams;
     s.seam_stiffness.clear();
     s.seam_stiffness.extend((0..seams.pairs.len()).map(|p| {
-        let held = !around.sewing || state.seams_closed_at[seams.seam_of[p] as usize].is_some();
-        seams.pair_force(p, x0, held).1
+        let joined = state.seams_closed_at[seams.seam_of[p] as usize].is_some();
+        seams.pair_force(p, x0, joined).1
     }));
 
     // Bending's share of −h² K v₀, via the stencils' curvature of v₀.

@@ -293,7 +293,6 @@ impl ModelBuilder {
         self.sewing.validate().map_err(ModelError::Sewing)?;
         let mut outline_counts = Vec::with_capacity(self.pieces.len());
         for piece in &self.pieces {
-            outline_counts.push(sample_ring(&piece.contour.outer, piece.spacing).len());
             let mesh = mesh_contour(&piece.contour, piece.spacing).map_err(|source| {
                 ModelError::Contour {
                     piece: piece.name.clone(),
@@ -303,6 +302,8 @@ impl ModelBuilder {
             if mesh.triangles.is_empty() {
                 return Err(ModelError::EmptyPiece(piece.name.clone()));
             }
+            // (After meshing, which checked the particle cap.)
+            outline_counts.push(sample_ring(&piece.contour.outer, piece.spacing).len());
             let base = model.rest.len() as u32;
             let first_tri = model.triangles.len();
             let (sin, cos) = piece.grain_angle.sin_cos();
@@ -391,12 +392,7 @@ fn add_seams(
     let f = &model.fabric;
     let k = sewing.stiffness_factor * f.stretch_warp.max(f.stretch_weft);
     let out = &mut model.seams;
-    out.close_gap = sewing.close_gap;
-    out.join_gap = sewing.join_gap;
-    out.gravity_while_sewing = sewing.gravity_while_sewing;
-    out.damping_while_sewing = sewing.damping_while_sewing;
-    out.frictionless_sewing = sewing.frictionless_sewing;
-    out.max_sewing_time = sewing.max_sewing_time;
+    out.sewing = *sewing;
     out.starts.push(0);
     for (s, seam) in seams.iter().enumerate() {
         if seam.pairs.is_empty() {

@@ -53,8 +53,8 @@ pub struct Sewing {
     /// shirt's shoulder seams 15 cm open on mean_all.
     pub frictionless_sewing: bool,
     /// The sewing stage ends after this much simulated time [s] even with
-    /// seams still open; after it every seam holds as a closed one does
-    /// (unbounded), and an open one is reported with its gap.
+    /// seams still open: they keep pulling (bounded), under gravity, and are
+    /// reported with their gaps.
     pub max_sewing_time: f64,
 }
 
@@ -133,19 +133,16 @@ pub struct Seams {
     /// Per pair: spring stiffness [N/m], force bound while open [N].
     pub stiffness: Vec<f64>,
     pub max_force: Vec<f64>,
-    pub close_gap: f64,
-    pub join_gap: f64,
-    pub gravity_while_sewing: f64,
-    pub damping_while_sewing: f64,
-    pub frictionless_sewing: bool,
-    pub max_sewing_time: f64,
+    pub sewing: Sewing,
 }
 
 impl Seams {
     /// Whether a state at `time` [s] with these closing times is still in
     /// the sewing stage: some seam open, within the stage's time.
     pub fn sewing(&self, time: f64, closed_at: &[Option<f64>]) -> bool {
-        !self.is_empty() && time < self.max_sewing_time && closed_at.iter().any(Option::is_none)
+        !self.is_empty()
+            && time < self.sewing.max_sewing_time
+            && closed_at.iter().any(Option::is_none)
     }
 
     pub fn len(&self) -> usize {

@@ -372,7 +372,7 @@ impl Simulation {
     fn close_seams(&mut self) {
         let seams = &self.model.seams;
         for (s, closed_at) in self.state.seams_closed_at.iter_mut().enumerate() {
-            if closed_at.is_none() && seams.gap(s, &self.state.positions) <= seams.join_gap {
+            if closed_at.is_none() && seams.gap(s, &self.state.positions) <= seams.sewing.join_gap {
                 *closed_at = Some(self.state.time);
             }
         }
@@ -390,7 +390,7 @@ impl Simulation {
                     other_length_m: seams.lengths[s][1],
                     pairs: (seams.starts[s + 1] - seams.starts[s]) as usize,
                     gap_m: gap,
-                    closed: gap <= seams.close_gap,
+                    closed: gap <= seams.sewing.close_gap,
                     joined_at_s: self.state.seams_closed_at[s],
                 }
             })
@@ -452,6 +452,14 @@ impl Simulation {
 
     pub fn last_step(&self) -> &StepReport {
         &self.last
+    }
+
+    /// Kinetic plus potential (gravity, stretch, shear, bending) energy [J].
+    pub fn total_energy(&self) -> f64 {
+        let kinetic = deterministic_sum(self.model.particle_count(), |i| {
+            0.5 * self.model.mass[i] * self.state.velocities[i].length_squared()
+        });
+        kinetic + self.model.potential_energy(&self.state.positions)
     }
 
     /// Particles inside a closed object, or behind the face they last touched

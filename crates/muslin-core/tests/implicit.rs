@@ -41,18 +41,6 @@ fn implicit(model: Model, dt: f64) -> Simulation {
     sim
 }
 
-/// Kinetic plus potential (gravity, stretch, shear, bending) energy [J].
-fn energy(sim: &Simulation) -> f64 {
-    let kinetic: f64 = sim
-        .state
-        .velocities
-        .iter()
-        .zip(&sim.model.mass)
-        .map(|(v, m)| 0.5 * m * v.length_squared())
-        .sum();
-    kinetic + sim.model.potential_energy(&sim.state.positions)
-}
-
 #[test]
 fn stiffest_fabric_at_5_mm_is_stable_at_1_60_and_1_200_s_and_gains_no_energy() {
     for (dt, seconds) in [(1.0 / 60.0, 1.5), (1.0 / 200.0, 0.75)] {
@@ -61,10 +49,12 @@ fn stiffest_fabric_at_5_mm_is_stable_at_1_60_and_1_200_s_and_gains_no_energy() {
             dt > 100.0 * sim.model.stable_step_estimate(),
             "the step must be far beyond leapfrog's"
         );
-        let e0 = energy(&sim);
+        let e0 = sim.total_energy();
         let fall = sim.model.total_mass() * 9.81 * 0.2;
         let mut highest = e0;
-        sim.run((seconds / dt) as u64, |s| highest = highest.max(energy(s)));
+        sim.run((seconds / dt) as u64, |s| {
+            highest = highest.max(s.total_energy())
+        });
         let r = sim.report();
         assert!(r.blow_up.is_none(), "dt {dt}: {:?}", r.blow_up);
         assert!(
@@ -84,7 +74,7 @@ fn stiffest_fabric_at_5_mm_is_stable_at_1_60_and_1_200_s_and_gains_no_energy() {
             "dt {dt:.4}: {} steps, mean {:.1} CG iterations, energy {e0:.5} → {:.5} J",
             r.steps,
             solve.mean_iterations,
-            energy(&sim)
+            sim.total_energy()
         );
     }
 }

@@ -265,22 +265,12 @@ fn energy_does_not_grow_without_input() {
         .build()
         .unwrap();
     let mut sim = Simulation::new(model, 1.0 / 600.0);
-    let energy = |sim: &Simulation| {
-        let kinetic: f64 = sim
-            .state
-            .velocities
-            .iter()
-            .zip(&sim.model.mass)
-            .map(|(v, m)| 0.5 * m * v.length_squared())
-            .sum();
-        kinetic + sim.model.potential_energy(&sim.state.positions)
-    };
-    let e0 = energy(&sim);
+    let e0 = sim.total_energy();
     let scale = sim.model.total_mass() * 9.81 * 0.3; // energy of the whole fall
     let mut highest = e0;
     for _ in 0..30 {
         sim.run(20, |_| {});
-        highest = highest.max(energy(&sim));
+        highest = highest.max(sim.total_energy());
     }
     assert!(sim.blow_up.is_none());
     assert!(

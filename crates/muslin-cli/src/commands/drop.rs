@@ -6,12 +6,12 @@
 //! min(1/600 s, 0.9 × the model's stable step estimate); it runs until
 //! settled, for at most 3 s of simulated time.
 
-use super::{check_blow_up, positive, say, simulate, summary_line, Common};
+use super::{check_blow_up, positive, say, simulate, summary_line, Common, SolidArgs};
 use crate::error::CliError;
 use muslin_core::solver::Integrator;
 use muslin_core::{DVec3, ModelBuilder, SettleCriterion};
+use muslin_formats::read_solid;
 use muslin_formats::scenes::{self, BuiltScene, StepPlan};
-use muslin_formats::{read_solid, ImportOptions, LengthUnit, UpAxis};
 use std::path::PathBuf;
 
 /// Height of the square above the mesh's top [m].
@@ -28,12 +28,8 @@ pub struct DropArgs {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Unit of the mesh's coordinates: mm, cm, m, in.
-    #[arg(long, default_value = "m")]
-    pub unit: LengthUnit,
-    /// The mesh's up axis: x, y, z, -x, -y, -z.
-    #[arg(long, default_value = "y", allow_hyphen_values = true)]
-    pub up: UpAxis,
+    #[command(flatten)]
+    pub solid: SolidArgs,
     /// Side of the square [m] (default: 1.2 × the mesh's larger horizontal extent).
     #[arg(long, value_name = "M")]
     pub size: Option<f64>,
@@ -64,7 +60,7 @@ pub fn run(args: &DropArgs, quiet: bool) -> Result<(), CliError> {
         .map(|s| positive("--thickness", s, "m"))
         .transpose()?;
 
-    let (mesh, import) = read_solid(&args.mesh, &ImportOptions::new(args.unit, args.up))?;
+    let (mesh, import) = read_solid(&args.mesh, &args.solid.options())?;
     let bounds = mesh.bounds();
     let extent = bounds.size().x.max(bounds.size().z);
     let size = match size {

@@ -29,6 +29,23 @@ pub const CHECKPOINT: &str = "checkpoint.bin";
 /// Exit code of a run stopped by SIGINT (128 + 2, the shell's convention).
 pub const INTERRUPTED_EXIT: i32 = 130;
 
+/// How to read a solid mesh file: its unit and up axis.
+#[derive(clap::Args)]
+pub struct SolidArgs {
+    /// Unit of the mesh's coordinates: mm, cm, m, in.
+    #[arg(long, default_value = "m")]
+    pub unit: muslin_formats::LengthUnit,
+    /// The mesh's up axis: x, y, z, -x, -y, -z.
+    #[arg(long, default_value = "y", allow_hyphen_values = true)]
+    pub up: muslin_formats::UpAxis,
+}
+
+impl SolidArgs {
+    pub fn options(&self) -> muslin_formats::ImportOptions {
+        muslin_formats::ImportOptions::new(self.unit, self.up)
+    }
+}
+
 /// What a finished run produced.
 pub struct Outcome {
     pub report: RunReport,

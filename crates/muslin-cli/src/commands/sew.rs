@@ -5,10 +5,10 @@
 //! most 10 s simulated). Same outputs as `muslin run`, with per-seam
 //! results in report.json `seams`.
 
-use super::{check_blow_up, positive, say, simulate, summary_line, Common};
+use super::{check_blow_up, positive, say, simulate, summary_line, Common, SolidArgs};
 use crate::error::CliError;
 use muslin_formats::sew::{sew_scene, SewOptions};
-use muslin_formats::{read_pattern, read_solid, ImportOptions, LengthUnit, UpAxis};
+use muslin_formats::{read_pattern, read_solid};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -22,12 +22,8 @@ pub struct SewArgs {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Unit of the body's coordinates: mm, cm, m, in.
-    #[arg(long, default_value = "m")]
-    pub unit: LengthUnit,
-    /// The body's up axis: x, y, z, -x, -y, -z.
-    #[arg(long, default_value = "y", allow_hyphen_values = true)]
-    pub up: UpAxis,
+    #[command(flatten)]
+    pub solid: SolidArgs,
     /// Particle spacing [m].
     #[arg(long, value_name = "M", default_value_t = 0.01)]
     pub spacing: f64,
@@ -47,7 +43,7 @@ pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
         ..SewOptions::default()
     };
     let pattern = read_pattern(&args.pattern)?;
-    let (body, import) = read_solid(&args.body, &ImportOptions::new(args.unit, args.up))?;
+    let (body, import) = read_solid(&args.body, &args.solid.options())?;
     let name = args
         .body
         .file_stem()
