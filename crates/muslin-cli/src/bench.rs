@@ -357,6 +357,19 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     row.dt_s
                 );
             }
+            if row.case.starts_with("sew") {
+                println!(
+                    "  {} at {:.2} s simulated (dt {:.2e} s), {} seams open",
+                    if row.settled {
+                        "settled"
+                    } else {
+                        "NOT settled"
+                    },
+                    row.simulated_time_s,
+                    row.dt_s,
+                    row.open_seams
+                );
+            }
             if let Some(b) = &row.blow_up {
                 println!("  BLOW-UP: {b}");
             }
