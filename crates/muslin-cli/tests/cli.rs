@@ -382,3 +382,42 @@ fn blow_up_still_writes_outputs_and_exits_3() {
     assert!(r["blow_up"]["reason"].is_string(), "{r}");
     assert!(out.join("cloth.obj").is_file() && out.join("cloth.ply").is_file());
 }
+
+#[test]
+fn sew_a_folder_sews_each_pattern_and_records_the_ones_that_fail() {
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets");
+    let dir = tempfile::tempdir().unwrap();
+    let patterns = dir.path().join("patterns");
+    std::fs::create_dir(&patterns).unwrap();
+    std::fs::copy(
+        format!("{assets}/patterns/garmentcode/shirt_mean_specification.json"),
+        patterns.join("shirt_specification.json"),
+    )
+    .unwrap();
+    std::fs::write(patterns.join("broken_specification.json"), "{").unwrap();
+    let out = dir.path().join("out");
+    let o = muslin(&[
+        "--quiet",
+        "sew",
+        patterns.to_str().unwrap(),
+        "--body",
+        &format!("{assets}/bodies/mean_all.obj"),
+        "--spacing",
+        "0.03",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    succeeded(&o);
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("batch.json")).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows[0]["error"]
+        .as_str()
+        .unwrap()
+        .contains("broken_specification.json:1"));
+    assert_eq!(rows[1]["out"], "shirt");
+    assert!(rows[1]["steps"].as_u64().unwrap() > 0);
+    assert!(rows[1]["seams"].as_u64().unwrap() == 18);
+    assert!(out.join("shirt/report.json").is_file());
+}

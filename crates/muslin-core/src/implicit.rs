@@ -399,7 +399,7 @@ pub(crate) fn integrate(
 
     // Filtered PCG (BW98 §5.3) from x = z, the constraints' values.
     let mut iterations = 0;
-    multiply(model, s, h2, medium, Source::X);
+    let _ = multiply(model, s, h2, medium, Source::X);
     // The scale the residual is measured against: the right-hand side, or
     // gravity's impulse over the step where that is larger (a cloth near
     // rest has a tiny right-hand side that need not be solved finely).
@@ -424,24 +424,31 @@ pub(crate) fn integrate(
     let mut delta = deterministic_sum(n, |i| s.r[i].dot(s.c[i]));
     let target = settings.tolerance * settings.tolerance * b_norm;
     while delta > target && iterations < settings.max_iterations && delta.is_finite() {
-        multiply(model, s, h2, medium, Source::C);
-        let cq = deterministic_sum(n, |i| s.c[i].dot(s.filter[i].apply(s.q[i])));
+        let cq = multiply(model, s, h2, medium, Source::C);
         if cq <= 0.0 || !cq.is_finite() {
             break;
         }
         let alpha = delta / cq;
-        {
-            let (c, q, filter) = (&s.c, &s.q, &s.filter);
-            s.x.par_iter_mut()
-                .zip(s.r.par_iter_mut())
-                .enumerate()
-                .with_min_len(job_len(n))
-                .for_each(|(i, (x, r))| {
-                    *x += c[i] * alpha;
-                    *r -= filter[i].apply(q[i]) * alpha;
-                });
-        }
-        let delta_new = deterministic_sum(n, |i| s.r[i].dot(s.preconditioner[i] * s.r[i]));
+        // x += α c, r −= α S q, and r·P r, in one pass.
+        let delta_new: f64 = {
+            let (c, q, filter, pre) = (&s.c, &s.q, &s.filter, &s.preconditioner);
+            let partials: Vec<f64> =
+                s.x.par_chunks_mut(SUM_CHUNK)
+                    .zip(s.r.par_chunks_mut(SUM_CHUNK))
+                    .enumerate()
+                    .map(|(k, (xs, rs))| {
+                        let mut dot = 0.0;
+                        for (j, (x, r)) in xs.iter_mut().zip(rs.iter_mut()).enumerate() {
+                            let i = k * SUM_CHUNK + j;
+                            *x += c[i] * alpha;
+                            *r -= filter[i].apply(q[i]) * alpha;
+                            dot += r.dot(pre[i] * *r);
+                        }
+                        dot
+                    })
+                    .collect();
+            partials.iter().sum()
+        };
         let beta = delta_new / delta;
         delta = delta_new;
         {
@@ -462,7 +469,7 @@ pub(crate) fn integrate(
     // The constraint impulses, A Δv − b, where there are contacts.
     let any_contact = s.filter.iter().any(|f| matches!(f, Filter::Plane(_)));
     if any_contact {
-        multiply(model, s, h2, medium, Source::X);
+        let _ = multiply(model, s, h2, medium, Source::X);
     }
 
     let (x, q, b, filter) = (&s.x, &s.q, &s.b, &s.filter);
@@ -504,9 +511,13 @@ enum Source {
     C,
 }
 
+/// Particles per chunk of the solve's fused sums: partial sums over fixed
+/// chunks, added in chunk order, give the same bits for any thread count.
+const SUM_CHUNK: usize = 4096;
+
 /// `q = A p` for `p` = the scratch's `x` or `c`, unfiltered, with
-/// `A = M (1 + h·damping) + h D + h² K`.
-fn multiply(model: &Model, s: &mut ImplicitScratch, h2: f64, medium: f64, source: Source) {
+/// `A = M (1 + h·damping) + h D + h² K`; returns `p · S q` (S the filter).
+fn multiply(model: &Model, s: &mut ImplicitScratch, h2: f64, medium: f64, source: Source) -> f64 {
     let p: &[DVec3] = match source {
         Source::X => &s.x,
         Source::C => &s.c,
@@ -538,21 +549,32 @@ fn multiply(model: &Model, s: &mut ImplicitScratch, h2: f64, medium: f64, source
     let g = &model.gather;
     let (corners, curvature, seam_k) = (&s.corners, &s.curvature, &s.seam_stiffness);
     let pairs = &model.seams.pairs;
-    s.q.par_iter_mut()
+    let filter = &s.filter;
+    let partials: Vec<f64> = s
+        .q
+        .par_chunks_mut(SUM_CHUNK)
         .enumerate()
-        .with_min_len(job_len(model.particle_count()))
-        .for_each(|(i, q)| {
-            let mut sum = p[i] * (model.mass[i] * (1.0 + medium));
-            for &c in &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize] {
-                sum += corners[c as usize];
+        .map(|(k, out)| {
+            let mut dot = 0.0;
+            for (j, q) in out.iter_mut().enumerate() {
+                let i = k * SUM_CHUNK + j;
+                let mut sum = p[i] * (model.mass[i] * (1.0 + medium));
+                for &c in &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize] {
+                    sum += corners[c as usize];
+                }
+                for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
+                    sum += curvature[k as usize] * (w * h2);
+                }
+                for &(k, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize]
+                {
+                    let [a, b] = pairs[k as usize];
+                    sum += seam_k[k as usize] * (p[a as usize] - p[b as usize]) * (sign * h2);
+                }
+                *q = sum;
+                dot += p[i].dot(filter[i].apply(sum));
             }
-            for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
-                sum += curvature[k as usize] * (w * h2);
-            }
-            for &(k, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize] {
-                let [a, b] = pairs[k as usize];
-                sum += seam_k[k as usize] * (p[a as usize] - p[b as usize]) * (sign * h2);
-            }
-            *q = sum;
-        });
+            dot
+        })
+        .collect();
+    partials.iter().sum()
 }

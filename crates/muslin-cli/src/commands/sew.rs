@@ -9,12 +9,13 @@ use super::{check_blow_up, positive, say, simulate, summary_line, Common, SolidA
 use crate::error::CliError;
 use muslin_formats::sew::{sew_scene, SewOptions};
 use muslin_formats::{read_pattern, read_solid};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct SewArgs {
     /// The pattern: GarmentCode specification (.json); SVG and DXF-AAMA
-    /// patterns need their placement given in a scene file.
+    /// patterns need their placement given in a scene file. A folder: every
+    /// pattern under it, each into OUT/<name>/, with OUT/batch.json.
     pub pattern: PathBuf,
     /// The body (.obj, .stl, .ply, .faces/.fl/.txt).
     #[arg(long, value_name = "MESH")]
@@ -42,26 +43,25 @@ pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
         max_time: positive("--max-time", args.max_time, "s")?,
         ..SewOptions::default()
     };
-    let pattern = read_pattern(&args.pattern)?;
-    let (body, import) = read_solid(&args.body, &args.solid.options())?;
     let name = args
         .body
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "body".into());
+    if args.pattern.is_dir() {
+        let (body, _) = read_solid(&args.body, &args.solid.options())?;
+        return batch(args, &options, &name, &body, quiet);
+    }
+    // The pattern first: a bad pattern should not wait for a large body.
+    let pattern = read_pattern(&args.pattern)?;
+    let (body, import) = read_solid(&args.body, &args.solid.options())?;
     let scene = sew_scene(&pattern, &args.pattern, &name, body, Some(import), &options)?;
     let common = Common {
         out: args.out.clone(),
         quiet,
     };
     let outcome = simulate(&scene, None, &common)?;
-    let open: Vec<String> = outcome
-        .report
-        .seams
-        .iter()
-        .filter(|s| !s.closed)
-        .map(|s| format!("{} ({:.1} mm)", s.name, 1e3 * s.gap_m))
-        .collect();
+    let open = open_seams(&outcome.report);
     if !open.is_empty() {
         say(
             quiet,
@@ -70,4 +70,166 @@ pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
     }
     say(quiet, &summary_line(&outcome));
     check_blow_up(&outcome)
+}
+
+fn open_seams(report: &muslin_core::RunReport) -> Vec<String> {
+    report
+        .seams
+        .iter()
+        .filter(|s| !s.closed)
+        .map(|s| format!("{} ({:.1} mm)", s.name, 1e3 * s.gap_m))
+        .collect()
+}
+
+/// One pattern of a batch (batch.json rows).
+#[derive(serde::Serialize)]
+struct BatchRow {
+    pattern: String,
+    /// Its output folder, relative to the batch's.
+    out: Option<String>,
+    particles: usize,
+    steps: u64,
+    simulated_time_s: f64,
+    wall_s: f64,
+    stages: std::collections::BTreeMap<String, f64>,
+    settled: bool,
+    penetrations: usize,
+    seams: usize,
+    open_seams: Vec<String>,
+    blow_up: Option<String>,
+    /// Why the pattern could not be sewn at all.
+    error: Option<String>,
+}
+
+/// Every `*_specification.json`, `.svg` and `.dxf` under `dir`, sorted.
+fn pattern_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            pattern_files(&path, out)?;
+        } else {
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().to_ascii_lowercase());
+            let wanted = name.is_some_and(|n| {
+                n.ends_with("_specification.json") || n.ends_with(".svg") || n.ends_with(".dxf")
+            });
+            if wanted {
+                out.push(path);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `muslin sew DIR --body MESH --out OUT`: every pattern under DIR into
+/// OUT/<pattern stem>/, one row each in OUT/batch.json (a pattern that fails
+/// is recorded and the batch goes on).
+fn batch(
+    args: &SewArgs,
+    options: &SewOptions,
+    body_name: &str,
+    body: &muslin_core::TriMesh,
+    quiet: bool,
+) -> Result<(), CliError> {
+    let mut files = Vec::new();
+    pattern_files(&args.pattern, &mut files)
+        .map_err(|e| CliError::input(format!("{}: {e}", args.pattern.display())))?;
+    files.sort();
+    if files.is_empty() {
+        return Err(CliError::input(format!(
+            "{}: no patterns (*_specification.json, .svg, .dxf) in this folder",
+            args.pattern.display()
+        )));
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::failure(format!("{}: {e}", args.out.display())))?;
+    let mut rows = Vec::new();
+    for file in &files {
+        let stem = file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let stem = stem
+            .strip_suffix("_specification")
+            .unwrap_or(&stem)
+            .to_string();
+        let common = Common {
+            out: args.out.join(&stem),
+            quiet: true,
+        };
+        let result = read_pattern(file)
+            .and_then(|p| sew_scene(&p, file, body_name, body.clone(), None, options))
+            .map_err(CliError::from)
+            .and_then(|scene| simulate(&scene, None, &common));
+        let row = match result {
+            Ok(outcome) => {
+                let r = &outcome.report;
+                BatchRow {
+                    pattern: file.display().to_string(),
+                    out: Some(stem.clone()),
+                    particles: r.particles,
+                    steps: r.steps,
+                    simulated_time_s: r.simulated_time_s,
+                    wall_s: r.wall_s,
+                    stages: r.stages.clone(),
+                    settled: r.settled,
+                    penetrations: r.penetrations,
+                    seams: r.seams.len(),
+                    open_seams: open_seams(r),
+                    blow_up: r
+                        .blow_up
+                        .as_ref()
+                        .map(|b| format!("step {}: {}", b.step, b.reason)),
+                    error: None,
+                }
+            }
+            Err(e) => BatchRow {
+                pattern: file.display().to_string(),
+                out: None,
+                particles: 0,
+                steps: 0,
+                simulated_time_s: 0.0,
+                wall_s: 0.0,
+                stages: Default::default(),
+                settled: false,
+                penetrations: 0,
+                seams: 0,
+                open_seams: Vec::new(),
+                blow_up: None,
+                error: Some(e.message),
+            },
+        };
+        say(
+            quiet,
+            &match &row.error {
+                Some(e) => format!("{stem}: error: {e}"),
+                None => format!(
+                    "{stem}: {} particles, {} steps ({:.2} s simulated) in {:.1} s, {}, {} penetrations, {}/{} seams open{}",
+                    row.particles,
+                    row.steps,
+                    row.simulated_time_s,
+                    row.wall_s,
+                    if row.settled { "settled" } else { "not settled" },
+                    row.penetrations,
+                    row.open_seams.len(),
+                    row.seams,
+                    if row.blow_up.is_some() { ", BLEW UP" } else { "" }
+                ),
+            },
+        );
+        rows.push(row);
+    }
+    let text = serde_json::to_string_pretty(&rows).map_err(|e| CliError::failure(e.to_string()))?;
+    muslin_formats::write_atomic_bytes(&args.out.join("batch.json"), text.as_bytes())
+        .map_err(CliError::output)?;
+    say(
+        quiet,
+        &format!(
+            "{} patterns; rows in {}",
+            rows.len(),
+            args.out.join("batch.json").display()
+        ),
+    );
+    Ok(())
 }
