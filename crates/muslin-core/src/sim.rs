@@ -248,9 +248,9 @@ impl Simulation {
                 &self.integrator,
             ),
             Integrator::Implicit(_) => {
-                let (step, time) = (self.state.step, self.state.time);
                 let before = self.state.clone();
-                let r = self.advance(self.dt, 0);
+                let r = self.advance(self.dt, 0, &before);
+                let (step, time) = (before.step, before.time);
                 if !r.finite || r.max_speed > RUNAWAY_SPEED {
                     // Substeps may have gone bad before the last one noticed:
                     // the last good state is the one before the whole step.
@@ -329,8 +329,8 @@ impl Simulation {
     /// small, where its linearisation holds (a collision correction that
     /// holds a particle back while its neighbours move on is where it fails:
     /// sewing around an armpit, measured).
-    fn advance(&mut self, dt: f64, depth: u32) -> StepReport {
-        let keep = (depth < MAX_SPLITS).then(|| self.state.clone());
+    /// `start` is the state the step starts from (the caller's copy).
+    fn advance(&mut self, dt: f64, depth: u32, start: &State) -> StepReport {
         let mut r = solver::step(
             &self.model,
             &mut self.state,
@@ -338,9 +338,9 @@ impl Simulation {
             dt,
             &self.integrator,
         );
-        let Some(before) = keep else {
+        if depth >= MAX_SPLITS {
             return r;
-        };
+        }
         let (x, x0) = (&self.state.positions, &self.state.positions_prev);
         let far = r.finite
             && self.model.edges.iter().any(|&([a, b], rest)| {
@@ -352,13 +352,14 @@ impl Simulation {
             return r;
         }
         let spent = r.stages;
-        self.state = before;
+        self.state.clone_from(start);
         self.substeps += 1;
-        let first = self.advance(0.5 * dt, depth + 1);
+        let first = self.advance(0.5 * dt, depth + 1, start);
         if !first.finite {
             return first;
         }
-        r = self.advance(0.5 * dt, depth + 1);
+        let middle = self.state.clone();
+        r = self.advance(0.5 * dt, depth + 1, &middle);
         for (k, total) in r.stages.iter_mut().enumerate() {
             *total += first.stages[k] + spent[k];
         }

@@ -73,8 +73,7 @@ const MAX_CORRECTIONS: usize = 3;
 
 /// How velocities and positions are advanced, chosen per scene; the forces
 /// before and the collision stages after are the same for both.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "solver", rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Integrator {
     /// The paper's explicit leapfrog (method.md): the default.
     #[default]

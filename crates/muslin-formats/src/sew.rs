@@ -116,14 +116,8 @@ pub fn benchmark_shirt(leapfrog: bool) -> Result<BuiltScene, FormatError> {
     let mut scene = sew_scene(&pattern, &path, "mean_all", body, Some(report), &options)?;
     scene.name = "sew_shirt".into();
     if leapfrog {
-        let pieces_only = ModelBuilder {
-            objects: Vec::new(),
-            ..scene.builder.clone()
-        };
-        let dt = pieces_only
-            .build()
-            .map_err(|e| FormatError::whole(&path, e.to_string()))?
-            .stable_step_estimate();
+        // Leapfrog's stable step for these pieces (well under the scenes' cap).
+        let dt = crate::scenes::stable_dt(&scene.builder);
         scene.integrator = Integrator::Leapfrog;
         scene.dt = dt;
         scene.plan = StepPlan::UntilSettled {
