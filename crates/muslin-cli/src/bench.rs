@@ -22,7 +22,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Only the cases whose name contains this (torso, chair, mean_all,
-    /// scaling, peers, implicit, sew).
+    /// scaling, peers, implicit, sew, self).
     #[arg(long)]
     pub case: Option<String>,
     /// Runs per row; the median is reported.
@@ -84,6 +84,15 @@ pub struct BenchRow {
     /// Seams still open at the end (assembly rows).
     #[serde(default)]
     pub open_seams: usize,
+    /// Cloth-against-cloth stage [s] (0 when off), and its ratio to the
+    /// object collision stages (`collision_s`).
+    #[serde(default)]
+    pub self_collision_s: f64,
+    #[serde(default)]
+    pub self_to_object_collision: Option<f64>,
+    /// Intersecting cloth triangle pairs at the end (exact test).
+    #[serde(default)]
+    pub self_intersections: usize,
 }
 
 struct Case {
@@ -157,6 +166,16 @@ fn cases() -> Vec<Case> {
             grids: vec![GridSpec::Auto],
         },
         Case {
+            name: "self_torso".into(),
+            make: Box::new(|g| Ok(scenes::with_self_collision(scenes::torso(g)))),
+            grids: vec![GridSpec::Auto],
+        },
+        Case {
+            name: "self_pile_50k".into(),
+            make: Box::new(|_| Ok(scenes::pile(50_000))),
+            grids: vec![GridSpec::Auto],
+        },
+        Case {
             name: "scaling".into(),
             make: Box::new(|_| Ok(scenes::scaling(100_000, 1_000_000))),
             grids: vec![GridSpec::Auto],
@@ -182,6 +201,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
     let mut collisions = Vec::new();
     let mut forces = Vec::new();
     let mut integrations = Vec::new();
+    let mut selfs = Vec::new();
     let mut builds = Vec::new();
     let mut last: Option<(Simulation, u64, u64)> = None;
     let runs = if brute { 1 } else { args.repeat.max(1) };
@@ -226,6 +246,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         collisions.push((r.stages["collision_detection"] + r.stages["correction"]) * scale);
         forces.push(r.stages["forces"] * scale);
         integrations.push(r.stages["integration"] * scale);
+        selfs.push(r.stages["self_collision"] * scale);
         last = Some((sim, planned, ran));
     }
     let (sim, planned, ran) = last.expect("at least one run");
@@ -244,6 +265,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         })
         .fold(f64::INFINITY, f64::min);
     let total = median(totals);
+    let (collision_s, self_collision_s) = (median(collisions), median(selfs));
     Ok(BenchRow {
         case: case.name.clone(),
         grid: r.objects[0].grid,
@@ -252,7 +274,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         faces: r.faces,
         steps: planned,
         total_s: total,
-        collision_s: median(collisions),
+        collision_s,
         forces_s: median(forces),
         integration_s: median(integrations),
         ms_per_step: 1e3 * total / planned as f64,
@@ -272,6 +294,12 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         simulated_time_s: r.simulated_time_s,
         settled: r.settled,
         open_seams: r.seams.iter().filter(|s| !s.closed).count(),
+        self_collision_s,
+        self_to_object_collision: r
+            .self_collision
+            .is_some()
+            .then(|| self_collision_s / collision_s),
+        self_intersections: r.self_intersections,
     })
 }
 
@@ -368,6 +396,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     row.simulated_time_s,
                     row.dt_s,
                     row.open_seams
+                );
+            }
+            if let Some(ratio) = row.self_to_object_collision {
+                println!(
+                    "  self-collision {:.3} s ({:.2} ms/step) = {ratio:.2}× the object collision stages; \
+                     {} intersecting triangle pairs at the end",
+                    row.self_collision_s,
+                    1e3 * row.self_collision_s / row.steps as f64,
+                    row.self_intersections
                 );
             }
             if let Some(b) = &row.blow_up {

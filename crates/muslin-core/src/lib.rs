@@ -4,6 +4,7 @@
 //! collide → report. Units are SI throughout: metres, kilograms, seconds.
 
 pub mod assembly;
+pub mod cloth;
 pub mod collision;
 pub mod fabric;
 pub mod forces;
@@ -18,6 +19,7 @@ pub mod sim;
 pub mod solver;
 pub mod state;
 
+pub use cloth::SelfCollision;
 pub use collision::grid::GridSpec;
 pub use fabric::{Fabric, Friction};
 pub use glam::{DQuat, DVec2, DVec3};

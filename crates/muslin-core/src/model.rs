@@ -1,6 +1,7 @@
 //! The immutable model: what the user described (pieces, fabric, objects),
 //! built once by [`ModelBuilder`] into the arrays the solver reads.
 
+use crate::cloth::{ClothCollision, SelfCollision, UntangleReport};
 use crate::collision::grid::GridSpec;
 use crate::collision::CollisionObject;
 use crate::fabric::Fabric;
@@ -109,6 +110,8 @@ pub struct PieceRange {
     pub name: String,
     pub particles: Range<usize>,
     pub triangles: Range<usize>,
+    /// Layer order ([`Piece::layer`]).
+    pub layer: i32,
 }
 
 /// The built model. Fields are read by the solver, never written.
@@ -139,6 +142,10 @@ pub struct Model {
     /// Per particle, the element forces it sums (see [`Gather`]).
     pub(crate) gather: Gather,
     pub objects: Vec<CollisionObject>,
+    /// Cloth against cloth, when switched on ([`crate::cloth`]).
+    pub self_collision: Option<ClothCollision>,
+    /// What the untangling of the initial placement did.
+    pub untangle: UntangleReport,
 }
 
 impl Model {
@@ -228,6 +235,8 @@ pub enum ModelError {
     Seam(String, String),
     #[error("{0}")]
     Sewing(String),
+    #[error("{0}")]
+    SelfCollision(String),
 }
 
 /// Collects pieces, objects and the fabric, then builds the [`Model`].
@@ -242,6 +251,8 @@ pub struct ModelBuilder {
     pub gravity: Option<DVec3>,
     pub seams: Vec<SeamSpec>,
     pub sewing: Sewing,
+    /// Cloth against cloth: off when None.
+    pub self_collision: Option<SelfCollision>,
 }
 
 impl ModelBuilder {
@@ -289,6 +300,8 @@ impl ModelBuilder {
             edges: Vec::new(),
             gather: Gather::default(),
             objects: Vec::new(),
+            self_collision: None,
+            untangle: UntangleReport::default(),
         };
         self.sewing.validate().map_err(ModelError::Sewing)?;
         let mut outline_counts = Vec::with_capacity(self.pieces.len());
@@ -357,10 +370,15 @@ impl ModelBuilder {
                 name: piece.name.clone(),
                 particles: base as usize..model.rest.len(),
                 triangles: first_tri..model.triangles.len(),
+                layer: piece.layer,
             });
         }
         add_seams(&mut model, &self.seams, &outline_counts, &self.sewing)?;
         build_gather(&mut model);
+        if let Some(settings) = self.self_collision {
+            settings.validate().map_err(ModelError::SelfCollision)?;
+            model.self_collision = Some(ClothCollision::new(&model, settings));
+        }
         let travel = if self.travel_hint > 0.0 {
             self.travel_hint
         } else {
@@ -377,6 +395,11 @@ impl ModelBuilder {
                 f.thickness,
                 travel,
             ));
+        }
+        if let Some(cloth) = &model.self_collision {
+            let (positions, report) = crate::cloth::untangle(&model, cloth);
+            model.initial_positions = positions;
+            model.untangle = report;
         }
         Ok(model)
     }

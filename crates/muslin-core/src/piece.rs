@@ -257,6 +257,10 @@ pub struct Piece {
     pub pins: Pins,
     /// Angle of the warp (grain line) from the piece's u axis [rad].
     pub grain_angle: f64,
+    /// Layer order for cloth against cloth: a piece of a higher layer lies
+    /// outside one of a lower layer (shirt 0 under jacket 1) where they start
+    /// interpenetrated ([`crate::cloth::untangle`]).
+    pub layer: i32,
 }
 
 impl Piece {
@@ -268,6 +272,7 @@ impl Piece {
             placement: Placement::default(),
             pins: Pins::None,
             grain_angle: 0.0,
+            layer: 0,
         }
     }
 }

@@ -45,7 +45,7 @@ pub struct BlowUp {
 pub struct Checkpoint {
     pub state: State,
     pub dt: f64,
-    pub stage_seconds: [f64; 4],
+    pub stage_seconds: [f64; 5],
     pub wall_seconds: f64,
     pub calm_time: f64,
     pub max_contacts: usize,
@@ -53,6 +53,18 @@ pub struct Checkpoint {
     pub solve: SolveTotals,
     pub substeps: u64,
     pub last: StepReport,
+    pub cloth: ClothTotals,
+}
+
+/// Cloth–cloth contacts over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct ClothTotals {
+    /// Sum over steps of the step's cloth–cloth contacts.
+    pub contacts: u64,
+    /// Most in one step.
+    pub max_contacts: usize,
+    /// Particles held at their start by the fail-safe, all steps.
+    pub held: u64,
 }
 
 /// The implicit solver's linear solves over a run.
@@ -75,7 +87,7 @@ pub struct Simulation {
     pub integrator: Integrator,
     pub settle: SettleCriterion,
     scratch: Scratch,
-    stage_seconds: [f64; 4],
+    stage_seconds: [f64; 5],
     wall_seconds: f64,
     calm_time: f64,
     max_contacts: usize,
@@ -84,6 +96,7 @@ pub struct Simulation {
     /// Implicit steps split in halves (each split counts once).
     substeps: u64,
     last: StepReport,
+    cloth: ClothTotals,
     pub blow_up: Option<BlowUp>,
 }
 
@@ -108,7 +121,7 @@ impl Simulation {
             integrator: Integrator::Leapfrog,
             settle: SettleCriterion::default(),
             scratch: Scratch::default(),
-            stage_seconds: [0.0; 4],
+            stage_seconds: [0.0; 5],
             wall_seconds: 0.0,
             calm_time: 0.0,
             max_contacts: 0,
@@ -116,6 +129,7 @@ impl Simulation {
             solve: SolveTotals::default(),
             substeps: 0,
             last: StepReport::default(),
+            cloth: ClothTotals::default(),
             blow_up: None,
         }
     }
@@ -133,6 +147,7 @@ impl Simulation {
             solve: self.solve,
             substeps: self.substeps,
             last: self.last,
+            cloth: self.cloth,
         }
     }
 
@@ -180,6 +195,7 @@ impl Simulation {
         self.solve = c.solve;
         self.substeps = c.substeps;
         self.last = c.last;
+        self.cloth = c.cloth;
         self.blow_up = None;
         Ok(())
     }
@@ -301,6 +317,9 @@ impl Simulation {
         self.close_seams();
         self.max_contacts = self.max_contacts.max(r.contacts);
         self.corrected_total += r.corrected as u64;
+        self.cloth.contacts += r.cloth_contacts as u64;
+        self.cloth.max_contacts = self.cloth.max_contacts.max(r.cloth_contacts);
+        self.cloth.held += r.cloth_held as u64;
         if let Integrator::Implicit(settings) = self.integrator {
             let t = &mut self.solve;
             t.iterations += r.iterations as u64;
@@ -366,6 +385,8 @@ impl Simulation {
         r.iterations += first.iterations;
         r.residual = r.residual.max(first.residual);
         r.corrected += first.corrected;
+        r.cloth_contacts = r.cloth_contacts.max(first.cloth_contacts);
+        r.cloth_held += first.cloth_held;
         r
     }
 
@@ -546,7 +567,27 @@ impl Simulation {
                 }),
             },
             blow_up: self.blow_up.clone(),
+            self_intersections: self.self_intersections(),
+            self_collision: self
+                .model
+                .self_collision
+                .as_ref()
+                .map(|c| SelfCollisionReport {
+                    thickness_m: c.thickness,
+                    friction: c.settings.friction,
+                    contacts_last_step: self.last.cloth_contacts,
+                    contacts_max_step: self.cloth.max_contacts,
+                    contacts_mean_step: self.cloth.contacts as f64 / self.state.step.max(1) as f64,
+                    held_particles: self.cloth.held,
+                    untangle: self.model.untangle,
+                }),
         }
+    }
+
+    /// Intersecting cloth triangle pairs now (exact test; see
+    /// [`crate::cloth::count_self_intersections`]).
+    pub fn self_intersections(&self) -> usize {
+        crate::cloth::count_self_intersections(&self.model, &self.state.positions)
     }
 }
 
@@ -622,6 +663,28 @@ pub struct RunReport {
     pub seams: Vec<SeamReport>,
     /// The implicit solver's CG solves; absent for leapfrog.
     pub linear_solve: Option<LinearSolveReport>,
+    /// Pairs of cloth triangles that intersect at the end (exact test),
+    /// whether self-collision was on or not.
+    pub self_intersections: usize,
+    /// Cloth against cloth; absent when switched off.
+    pub self_collision: Option<SelfCollisionReport>,
+}
+
+/// Cloth against cloth over a run (report.json `self_collision`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SelfCollisionReport {
+    /// Distance kept between layers [m].
+    pub thickness_m: f64,
+    /// Coulomb coefficient between layers.
+    pub friction: f64,
+    /// Cloth–cloth contacts (pairs pushed apart) in the last step.
+    pub contacts_last_step: usize,
+    pub contacts_max_step: usize,
+    pub contacts_mean_step: f64,
+    /// Particles held at their start by the crossing fail-safe, all steps.
+    pub held_particles: u64,
+    /// The untangling of the initial placement by layer order.
+    pub untangle: crate::cloth::UntangleReport,
 }
 
 /// One seam at the end of a run (report.json `seams`).

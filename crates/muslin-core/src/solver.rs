@@ -16,6 +16,7 @@
 //!    point, at the thickness on the side it came from; its velocity is
 //!    recomputed from the corrected position and loses its inward part.
 
+use crate::cloth::{self, ClothScratch};
 use crate::collision::query::FaceHit;
 use crate::collision::{Contact, ObjectHit};
 use crate::fabric::Friction;
@@ -28,7 +29,13 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 /// Stage names, in pipeline order, as they appear in reports.
-pub const STAGES: [&str; 4] = ["forces", "integration", "collision_detection", "correction"];
+pub const STAGES: [&str; 5] = [
+    "forces",
+    "integration",
+    "collision_detection",
+    "correction",
+    "self_collision",
+];
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,7 +49,7 @@ pub struct StepReport {
     /// Kinetic energy after the step [J].
     pub kinetic_energy: f64,
     /// Seconds spent in each of [`STAGES`].
-    pub stages: [f64; 4],
+    pub stages: [f64; 5],
     /// Implicit solver: CG iterations of the step's linear solve (0 for
     /// leapfrog).
     pub iterations: u32,
@@ -51,6 +58,11 @@ pub struct StepReport {
     /// False when a force or position stopped being finite: the step was
     /// undone (positions are those before it, velocities zero).
     pub finite: bool,
+    /// Cloth–cloth contacts (vertex–triangle and edge–edge pairs pushed
+    /// apart) this step; 0 when self-collision is off.
+    pub cloth_contacts: usize,
+    /// Particles the self-collision fail-safe held at their start.
+    pub cloth_held: usize,
 }
 
 /// Workspace of the solver: holds no state, can be freed at any time.
@@ -65,6 +77,10 @@ pub struct Scratch {
     /// skipped while it exceeds the travel. A cache: any value ≤ the truth
     /// (0 included) gives the same result.
     safe: Vec<f64>,
+    cloth: ClothScratch,
+    /// Per particle, in contact with an object at the step's start (for
+    /// self-collision).
+    resting: Vec<bool>,
 }
 
 /// How many times a corrected trajectory is tested again (a particle pushed
@@ -108,6 +124,12 @@ pub fn step(
     scratch.forces.resize(n, DVec3::ZERO);
     scratch.hits.resize(n, None);
 
+    if model.self_collision.is_some() {
+        scratch.resting.clear();
+        scratch
+            .resting
+            .extend(state.contacts.iter().map(Option::is_some));
+    }
     let t0 = Instant::now();
     // Garment assembly sews first (weightless, damped), then drapes.
     let around = Surroundings::at(model, state.time, &state.seams_closed_at);
@@ -148,7 +170,48 @@ pub fn step(
         report.finite = false;
         return report;
     }
+    // Cloth against cloth: pairs pushed apart before the object stages
+    // (a layer that fell through the one resting on the body goes back on
+    // top of it, not onto the body), the crossing fail-safe after them.
+    let mut cloth_report = None;
+    if let Some(cloth) = &model.self_collision {
+        let t = Instant::now();
+        cloth_report = Some(cloth::push(
+            model,
+            cloth,
+            &state.positions_prev,
+            &mut state.positions,
+            &mut state.velocities,
+            &scratch.resting,
+            &mut scratch.cloth,
+        ));
+        report.stages[4] += t.elapsed().as_secs_f64();
+    }
+    let t2 = Instant::now();
     collide(model, state, scratch, dt, &mut report, t2);
+    if let (Some(cloth), Some(mut r)) = (&model.self_collision, cloth_report) {
+        let t = Instant::now();
+        cloth::fail_safe(
+            model,
+            cloth,
+            &state.positions_prev,
+            &mut state.positions,
+            &mut state.velocities,
+            &mut scratch.cloth,
+            &mut r,
+        );
+        // Held particles are back at their start: the distance cache no
+        // longer holds for them.
+        for (safe, &held) in scratch.safe.iter_mut().zip(scratch.cloth.held()) {
+            if held {
+                *safe = 0.0;
+            }
+        }
+        report.cloth_contacts = r.contacts;
+        report.cloth_held = r.held;
+        report.stages[4] += t.elapsed().as_secs_f64();
+    }
+    finish(model, state, &mut report, dt);
     report
 }
 
@@ -327,10 +390,13 @@ fn collide(
             1usize
         })
         .sum::<usize>();
-    let t4 = Instant::now();
-    report.stages[3] = (t4 - t3).as_secs_f64();
-
+    report.stages[3] = t3.elapsed().as_secs_f64();
     report.corrected = corrected;
+}
+
+/// The step's statistics, and the clock.
+fn finish(model: &Model, state: &mut State, report: &mut StepReport, dt: f64) {
+    let n = model.particle_count();
     let v = &state.velocities;
     let (max_speed2, contacts) = v
         .par_iter()

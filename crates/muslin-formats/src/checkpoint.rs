@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"MUSLINCK";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// What a checkpoint file holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

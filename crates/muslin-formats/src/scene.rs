@@ -19,8 +19,8 @@ use muslin_core::piece::MAX_PIECE_PARTICLES;
 use muslin_core::shapes::{self, DressFormMeasurements};
 use muslin_core::solver::Integrator;
 use muslin_core::{
-    Contour, Fabric, GridSpec, ModelBuilder, ModelError, Piece, Pins, Placement, SettleCriterion,
-    TriMesh,
+    Contour, Fabric, GridSpec, ModelBuilder, ModelError, Piece, Pins, Placement, SelfCollision,
+    SettleCriterion, TriMesh,
 };
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -126,6 +126,25 @@ struct SceneFile {
     objects: Vec<Spanned<ObjectSpec>>,
     #[serde(default, rename = "piece")]
     pieces: Vec<Spanned<PieceSpec>>,
+    self_collision: Option<Spanned<SelfCollisionSpec>>,
+}
+
+/// `[self_collision]`: cloth against cloth (on when the table is present,
+/// unless `enabled = false`).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SelfCollisionSpec {
+    #[serde(default = "yes")]
+    enabled: bool,
+    /// [m]; 0 or absent: the fabric thickness.
+    #[serde(default)]
+    thickness: f64,
+    friction: Option<f64>,
+    iterations: Option<u32>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Default, Deserialize)]
@@ -246,6 +265,9 @@ struct PieceSpec {
     /// Degrees.
     #[serde(default)]
     grain_angle: f64,
+    /// Layer order for self-collision (higher lies outside).
+    #[serde(default)]
+    layer: i32,
 }
 
 fn flat_face_up() -> [f64; 3] {
@@ -299,6 +321,22 @@ impl SceneFile {
             None => (0..0, SimulationSpec::default()),
         };
         let mut builder = ModelBuilder::new(fabric).grid(sim.grid.0);
+        if let Some(spanned) = self.self_collision {
+            let span = spanned.span();
+            let spec = spanned.into_inner();
+            if spec.enabled {
+                let defaults = SelfCollision::default();
+                let settings = SelfCollision {
+                    thickness: spec.thickness,
+                    friction: spec.friction.unwrap_or(defaults.friction),
+                    iterations: spec.iterations.unwrap_or(defaults.iterations),
+                };
+                settings
+                    .validate()
+                    .map_err(|message| ctx.at(&span, message))?;
+                builder.self_collision = Some(settings);
+            }
+        }
         if let Some(g) = sim.gravity {
             if !finite3(g) {
                 return Err(ctx.at(&sim_span, "simulation.gravity must be finite numbers"));
@@ -736,6 +774,7 @@ impl PieceSpec {
         let mut piece = Piece::new(name.clone(), contour, spacing);
         piece.placement = placement;
         piece.grain_angle = self.grain_angle.to_radians();
+        piece.layer = self.layer;
         if !pins.is_empty() {
             piece.pins = Pins::Points(pins);
         }

@@ -10,7 +10,7 @@ use muslin_core::shapes::{self, DressFormMeasurements};
 use muslin_core::solver::Integrator;
 use muslin_core::{
     Contour, DVec3, Fabric, Friction, GridSpec, Model, ModelBuilder, Piece, Placement,
-    SettleCriterion, Simulation, TriMesh,
+    SelfCollision, SettleCriterion, Simulation, TriMesh,
 };
 use std::path::PathBuf;
 
@@ -189,6 +189,48 @@ pub fn peers_implicit() -> Result<BuiltScene, FormatError> {
         integrator: Integrator::Implicit(Default::default()),
         ..peers()?
     })
+}
+
+/// The scene with cloth-against-cloth collision on (default settings).
+pub fn with_self_collision(mut scene: BuiltScene) -> BuiltScene {
+    scene.builder.self_collision = Some(SelfCollision::default());
+    scene.name = format!("{}_self", scene.name);
+    scene
+}
+
+/// The self-collision benchmark (issue "cloth against cloth"): a square of
+/// about `particles` particles of a cotton-like woven (150 g/m², 200 N/m,
+/// 1 mm) dropped on a 15 cm ball on the floor: it drapes over it and
+/// folds onto itself on the floor. Implicit, 1/100 s, 150 steps.
+pub fn pile(particles: usize) -> BuiltScene {
+    let ball = shapes::sphere_with_faces(0.15, 2000);
+    let floor = shapes::plane(4.0, 4.0, DVec3::new(0.0, -0.15, 0.0), DVec3::Y);
+    let size = (particles as f64 / 10_000.0).sqrt();
+    let piece = drop_over(&ball, size, particles, 0.02);
+    let fabric = Fabric {
+        density: 0.15,
+        thickness: 0.001,
+        stretch_warp: 200.0,
+        stretch_weft: 200.0,
+        shear: 20.0,
+        bending: 1e-5,
+        ..Fabric::default()
+    };
+    let mut builder = ModelBuilder::new(fabric)
+        .piece(piece)
+        .object("ball", ball)
+        .object("floor", floor);
+    builder.self_collision = Some(SelfCollision::default());
+    BuiltScene {
+        name: "pile".into(),
+        dt: 0.01,
+        builder,
+        plan: StepPlan::Fixed(150),
+        settle: SettleCriterion::default(),
+        frames_every: 0,
+        imports: Vec::new(),
+        integrator: Integrator::Implicit(Default::default()),
+    }
 }
 
 /// The paper's torso-sized case: ≈4 850 particles falling onto the

@@ -7,7 +7,7 @@ use muslin_core::assembly::assemble;
 use muslin_core::implicit::ImplicitSettings;
 use muslin_core::pattern::Pattern;
 use muslin_core::solver::Integrator;
-use muslin_core::{Fabric, ModelBuilder, SettleCriterion, TriMesh};
+use muslin_core::{Fabric, ModelBuilder, SelfCollision, SettleCriterion, TriMesh};
 
 use crate::error::FormatError;
 use crate::scenes::{BuiltScene, StepPlan};
@@ -24,11 +24,14 @@ pub struct SewOptions {
     /// Simulated time at most [s].
     pub max_time: f64,
     pub settle: SettleCriterion,
+    /// Cloth against cloth; None switches it off.
+    pub self_collision: Option<SelfCollision>,
 }
 
 impl Default for SewOptions {
     /// 1 cm spacing, [`sewing_fabric`], the implicit solver at 1/60 s, at
-    /// most 10 s of simulated time, the engine's settle criterion.
+    /// most 10 s of simulated time, the engine's settle criterion,
+    /// self-collision on.
     fn default() -> Self {
         SewOptions {
             spacing: 0.01,
@@ -36,6 +39,7 @@ impl Default for SewOptions {
             dt: 1.0 / 60.0,
             max_time: 10.0,
             settle: SettleCriterion::default(),
+            self_collision: Some(SelfCollision::default()),
         }
     }
 }
@@ -88,6 +92,7 @@ pub fn sew_scene(
     builder.pieces = assembly.pieces;
     builder.seams = assembly.seams;
     builder.travel_hint = 0.05;
+    builder.self_collision = options.self_collision;
     Ok(BuiltScene {
         name: pattern.name.clone(),
         builder,

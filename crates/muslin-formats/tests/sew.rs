@@ -1,6 +1,7 @@
 //! Garment assembly on the body the patterns were drafted for
 //! (`bodies/mean_all.obj`): every seam closed, nothing inside the body,
-//! settled, and the garment where it belongs. At 2 cm spacing to keep the
+//! no cloth through cloth (self-collision on, as by default), settled, and
+//! the garment where it belongs. At 2 cm spacing to keep the
 //! test short (the benchmark sews at 1 cm).
 
 use muslin_core::{Aabb, Simulation};
@@ -49,6 +50,11 @@ fn assert_assembled(relative: &str, min_top: f64) {
         bounds.max.y
     );
     assert!(r.lowest_y_m > 0.05, "{relative}: hem at {} m", r.lowest_y_m);
+    assert!(r.self_collision.is_some(), "sewing has self-collision on");
+    assert_eq!(
+        r.self_intersections, 0,
+        "{relative}: cloth passes through itself"
+    );
     println!(
         "{relative}: {} particles, {} seams closed, {} steps ({:.2} s simulated), top {:.3} m, hem {:.3} m",
         r.particles,

@@ -34,6 +34,10 @@ pub struct SewArgs {
     /// Simulated time at most [s].
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub max_time: f64,
+    /// Switch cloth-against-cloth collision off (faster; pieces may then
+    /// pass through each other).
+    #[arg(long)]
+    pub no_self_collision: bool,
 }
 
 pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
@@ -41,6 +45,7 @@ pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
         spacing: positive("--spacing", args.spacing, "m")?,
         dt: positive("--dt", args.dt, "s")?,
         max_time: positive("--max-time", args.max_time, "s")?,
+        self_collision: (!args.no_self_collision).then(Default::default),
         ..SewOptions::default()
     };
     let name = args

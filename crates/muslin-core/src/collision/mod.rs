@@ -253,6 +253,20 @@ impl CollisionObject {
         false
     }
 
+    /// The nearest point of the object's faces within `radius` [m] of `p`.
+    pub fn closest_within(&self, p: DVec3, radius: f64) -> Option<DVec3> {
+        let mut best: Option<(f64, DVec3)> = None;
+        self.grid
+            .for_each_face_near(&Aabb::from_points([p]).inflated(radius), |f| {
+                let q = self.faces[f as usize].closest_point(p);
+                let d = (q - p).length();
+                if d <= radius && best.is_none_or(|b| d < b.0) {
+                    best = Some((d, q));
+                }
+            });
+        best.map(|b| b.1)
+    }
+
     /// Distance from `p` to the nearest face within `radius` [m], if any.
     pub fn distance_within(&self, p: DVec3, radius: f64) -> Option<f64> {
         let mut best: Option<f64> = None;

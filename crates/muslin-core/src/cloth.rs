@@ -1,0 +1,1180 @@
+//! Cloth against cloth (self-collision), within a piece and across pieces.
+//!
+//! Two stages per step around the object collision stages ([`crate::solver`]):
+//! 1. [`push`], after the integration proposed end positions `x1` for the
+//!    step that started at `x0` (which is free of cloth intersections):
+//!    - **broad phase**: a spatial hash of the triangles' swept boxes
+//!      (`x0 ∪ x1`, grown by the thickness and a margin), rebuilt every
+//!      step; triangle pairs whose boxes overlap give the vertex–triangle
+//!      and edge–edge pairs, each found once (every particle and edge is
+//!      paired from the one triangle that owns it), less those whose start
+//!      distance minus their travel exceeds the thickness;
+//!    - **proximity**: each pair keeps the side it had at `x0`; a pair closer
+//!      than the thickness at `x1` (or passed through, when it started over
+//!      the triangle) is pushed apart along the triangle normal (edge–edge:
+//!      the edges' common normal) to the thickness, mass-weighted, Gauss–
+//!      Seidel in the pairs' fixed order; a particle resting on an object
+//!      at the step's start does not move (the layer above does). Then
+//!      Coulomb friction between the layers on the pair's relative slip.
+//!      A pushed particle loses its velocity against the push and gains
+//!      none (inelastic: no energy added).
+//! 2. [`fail_safe`], after the object stages: every pair's trajectory
+//!    `x0 → x` is tested for an actual crossing (the times its four points
+//!    are coplanar, a cubic, then the distance at those times). Each
+//!    particle of a crossing pair stays where the step started (`x = x0`,
+//!    `v = 0`), repeated until no pair crosses. Since `x0` had no
+//!    intersection and a particle that stays cannot cross anything, this
+//!    ends, and the cloth never tunnels through itself.
+//!
+//! Pairs that share a particle, or a seam partner of one, are skipped:
+//! they are neighbours, or become neighbours when the seam closes.
+//! [`untangle`] removes initial intersections between pieces of different
+//! layers; [`count_self_intersections`] is the exact end-of-run count.
+
+use crate::mesh::Aabb;
+use crate::model::Model;
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Self-collision settings (scene `[self_collision]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SelfCollision {
+    /// Distance kept between cloth layers [m]; 0 takes the fabric
+    /// thickness.
+    pub thickness: f64,
+    /// Coulomb friction coefficient between cloth layers (dimensionless).
+    pub friction: f64,
+    /// Jacobi passes of the proximity correction per step.
+    pub iterations: u32,
+}
+
+impl Default for SelfCollision {
+    fn default() -> SelfCollision {
+        SelfCollision {
+            thickness: 0.0,
+            // Cotton on cotton, kinetic, about 0.3 (textile handbooks give
+            // 0.2–0.6 for fabric on fabric).
+            friction: 0.3,
+            iterations: 4,
+        }
+    }
+}
+
+impl SelfCollision {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.thickness >= 0.0 && self.thickness.is_finite()) {
+            return Err(format!(
+                "self_collision.thickness must be ≥ 0 m, got {}",
+                self.thickness
+            ));
+        }
+        if !(self.friction >= 0.0 && self.friction.is_finite()) {
+            return Err(format!(
+                "self_collision.friction must be ≥ 0, got {}",
+                self.friction
+            ));
+        }
+        if self.iterations == 0 || self.iterations > 100 {
+            return Err(format!(
+                "self_collision.iterations must be 1 to 100, got {}",
+                self.iterations
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Hash cell size in mean edge lengths.
+const CELL_EDGES: f64 = 1.0;
+
+/// Self-collision data of a model: settings and the cloth topology.
+#[derive(Clone, Debug)]
+pub struct ClothCollision {
+    pub settings: SelfCollision,
+    /// Distance kept between layers [m].
+    pub thickness: f64,
+    /// Unique cloth edges.
+    pub edges: Vec<[u32; 2]>,
+    /// The three edges of each triangle (indexes `edges`).
+    pub triangle_edges: Vec<[u32; 3]>,
+    /// Per particle, its seam partners: `partners[partner_starts[i]..
+    /// partner_starts[i + 1]]`.
+    partner_starts: Vec<u32>,
+    partners: Vec<u32>,
+    /// Per triangle, which of its corners (bits 0–2) and edges (bits 3–5)
+    /// it owns: each particle and edge is owned by its first triangle, and
+    /// is paired only from there (no pair found twice).
+    owned: Vec<u8>,
+    /// Hash cell size [m]: about two mean edge lengths.
+    pub cell: f64,
+}
+
+impl ClothCollision {
+    pub fn new(model: &Model, settings: SelfCollision) -> ClothCollision {
+        let n = model.particle_count();
+        let mut edge_index = std::collections::HashMap::new();
+        let mut edges = Vec::new();
+        let triangle_edges: Vec<[u32; 3]> = model
+            .triangles
+            .iter()
+            .map(|t| {
+                [0, 1, 2].map(|k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let key = (a.min(b), a.max(b));
+                    *edge_index.entry(key).or_insert_with(|| {
+                        edges.push([key.0, key.1]);
+                        edges.len() as u32 - 1
+                    })
+                })
+            })
+            .collect();
+        let mut lists = vec![Vec::new(); n];
+        for &[a, b] in &model.seams.pairs {
+            lists[a as usize].push(b);
+            lists[b as usize].push(a);
+        }
+        let mut partner_starts = vec![0u32];
+        let mut partners = Vec::new();
+        for mut l in lists {
+            l.sort_unstable();
+            l.dedup();
+            partners.extend_from_slice(&l);
+            partner_starts.push(partners.len() as u32);
+        }
+        let mean_edge = if edges.is_empty() {
+            0.01
+        } else {
+            edges
+                .iter()
+                .map(|&[a, b]| (model.rest[a as usize] - model.rest[b as usize]).length())
+                .sum::<f64>()
+                / edges.len() as f64
+        };
+        let mut vertex_owned = vec![false; n];
+        let mut edge_owned = vec![false; edges.len()];
+        let owned = model
+            .triangles
+            .iter()
+            .zip(&triangle_edges)
+            .map(|(t, e): (&[u32; 3], &[u32; 3])| {
+                let mut bits = 0u8;
+                for k in 0..3 {
+                    if !std::mem::replace(&mut vertex_owned[t[k] as usize], true) {
+                        bits |= 1 << k;
+                    }
+                    if !std::mem::replace(&mut edge_owned[e[k] as usize], true) {
+                        bits |= 8 << k;
+                    }
+                }
+                bits
+            })
+            .collect();
+        let thickness = if settings.thickness > 0.0 {
+            settings.thickness
+        } else {
+            model.fabric.thickness
+        };
+        ClothCollision {
+            settings,
+            thickness,
+            edges,
+            triangle_edges,
+            partner_starts,
+            partners,
+            owned,
+            cell: (CELL_EDGES * mean_edge).max(4.0 * thickness).max(1e-4),
+        }
+    }
+
+    fn partners_of(&self, i: u32) -> &[u32] {
+        &self.partners
+            [self.partner_starts[i as usize] as usize..self.partner_starts[i as usize + 1] as usize]
+    }
+
+    /// Same particle, or seam partners.
+    #[inline]
+    fn related(&self, a: u32, b: u32) -> bool {
+        a == b || self.partners_of(a).contains(&b)
+    }
+}
+
+/// What the stage did in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ClothStepReport {
+    /// Vertex–triangle and edge–edge pairs pushed apart (cloth–cloth
+    /// contacts).
+    pub contacts: usize,
+    /// Particles held at their start by the fail-safe.
+    pub held: usize,
+    /// Rounds of the fail-safe's crossing test.
+    pub rounds: usize,
+}
+
+/// A spatial hash of boxes: cells of side `cell`, hashed into a power-of-two
+/// table; entries sorted by bucket then box, so queries visit them in a
+/// fixed order (determinism).
+#[derive(Clone, Debug, Default)]
+struct SpatialHash {
+    inv_cell: f64,
+    mask: u64,
+    starts: Vec<u32>,
+    items: Vec<u32>,
+}
+
+#[inline]
+fn cell_range(b: &Aabb, inv_cell: f64) -> ([i64; 3], [i64; 3]) {
+    let lo = (b.min * inv_cell).floor();
+    let hi = (b.max * inv_cell).floor();
+    (
+        [lo.x as i64, lo.y as i64, lo.z as i64],
+        [hi.x as i64, hi.y as i64, hi.z as i64],
+    )
+}
+
+#[inline]
+fn bucket(c: [i64; 3], mask: u64) -> u32 {
+    let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    ((h ^ (h >> 29)) & mask) as u32
+}
+
+/// Most cells visited along an axis: a box wider than this many cells is a
+/// particle moving absurdly fast (the blow-up check stops runs long before).
+const CELLS_PER_AXIS: i64 = 64;
+
+#[inline]
+fn clamped_range(b: &Aabb, inv_cell: f64) -> ([i64; 3], [i64; 3]) {
+    let (lo, hi) = cell_range(b, inv_cell);
+    (lo, [0, 1, 2].map(|k| hi[k].min(lo[k] + CELLS_PER_AXIS - 1)))
+}
+
+impl SpatialHash {
+    fn build(&mut self, boxes: &[Aabb], cell: f64) {
+        self.inv_cell = 1.0 / cell;
+        let table = (2 * boxes.len()).next_power_of_two().max(64);
+        self.mask = table as u64 - 1;
+        let (inv, mask) = (self.inv_cell, self.mask);
+        let entries: Vec<(u32, u32)> = boxes
+            .par_iter()
+            .enumerate()
+            .with_min_len(4096)
+            .flat_map_iter(|(i, b)| {
+                let (lo, hi) = clamped_range(b, inv);
+                (lo[2]..=hi[2]).flat_map(move |z| {
+                    (lo[1]..=hi[1]).flat_map(move |y| {
+                        (lo[0]..=hi[0]).map(move |x| (bucket([x, y, z], mask), i as u32))
+                    })
+                })
+            })
+            .collect();
+        self.starts.clear();
+        self.starts.resize(table + 1, 0);
+        for &(k, _) in &entries {
+            self.starts[k as usize + 1] += 1;
+        }
+        for k in 0..table {
+            self.starts[k + 1] += self.starts[k];
+        }
+        self.items.clear();
+        self.items.resize(entries.len(), 0);
+        let mut fill = self.starts.clone();
+        // Entries come in box order, so each bucket lists boxes ascending
+        // (a box whose cells collide in a bucket repeats: adjacent).
+        for &(k, i) in &entries {
+            self.items[fill[k as usize] as usize] = i;
+            fill[k as usize] += 1;
+        }
+    }
+
+    /// Calls `f(b)` once for every box `b > a` overlapping box `a`, in a
+    /// fixed order: a pair is taken in the one cell holding the low corner
+    /// of the boxes' intersection, so no list needs sorting.
+    fn for_each_overlap(&self, boxes: &[Aabb], a: u32, mut f: impl FnMut(u32)) {
+        let ba = &boxes[a as usize];
+        let (lo, hi) = clamped_range(ba, self.inv_cell);
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let k = bucket([x, y, z], self.mask) as usize;
+                    let mut last = u32::MAX;
+                    for &b in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
+                        if b <= a || b == last {
+                            continue;
+                        }
+                        last = b;
+                        let bb = &boxes[b as usize];
+                        if !ba.overlaps(bb) {
+                            continue;
+                        }
+                        let corner = ba.min.max(bb.min) * self.inv_cell;
+                        let corner = corner.floor();
+                        let cell = [
+                            (corner.x as i64).max(lo[0]),
+                            (corner.y as i64).max(lo[1]),
+                            (corner.z as i64).max(lo[2]),
+                        ];
+                        if cell == [x, y, z] {
+                            f(b);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A pair of cloth features near each other this step.
+#[derive(Clone, Copy, Debug)]
+enum Pair {
+    /// Particle, triangle; side: +1 when the particle starts on the side
+    /// of the triangle's normal; over: it starts over the triangle (its
+    /// projection inside), so ending behind it means it passed through.
+    VertexFace {
+        p: u32,
+        t: u32,
+        side: f64,
+        over: bool,
+    },
+    /// Two edges; `reference`: the direction from the first edge to the
+    /// second at the start; over: their closest points start inside both.
+    EdgeEdge {
+        a: u32,
+        b: u32,
+        reference: DVec3,
+        over: bool,
+    },
+}
+
+/// Workspace of the stage.
+#[derive(Clone, Debug, Default)]
+pub struct ClothScratch {
+    hash: SpatialHash,
+    triangle_boxes: Vec<Aabb>,
+    pairs: Vec<Pair>,
+    before: Vec<DVec3>,
+    held: Vec<bool>,
+    /// Inverse masses in the stage [1/kg].
+    weights: Vec<f64>,
+}
+
+impl ClothScratch {
+    /// Per particle, whether the last [`fail_safe`] held it at its start.
+    pub fn held(&self) -> &[bool] {
+        &self.held
+    }
+}
+
+impl Pair {
+    /// The particles of the pair and their weights in the contact point
+    /// (the first with +, the others with −), for the given positions.
+    fn stencil(&self, cloth: &ClothCollision, model: &Model) -> [u32; 4] {
+        match *self {
+            Pair::VertexFace { p, t, .. } => {
+                let [a, b, c] = model.triangles[t as usize];
+                [p, a, b, c]
+            }
+            Pair::EdgeEdge { a, b, .. } => {
+                let [a0, a1] = cloth.edges[a as usize];
+                let [b0, b1] = cloth.edges[b as usize];
+                [a0, a1, b0, b1]
+            }
+        }
+    }
+}
+
+/// Closest point on triangle `abc` to `p`, as barycentric weights of a, b, c.
+fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> [f64; 3] {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return [0.0, 1.0, 0.0];
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [1.0 - v, v, 0.0];
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return [0.0, 0.0, 1.0];
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [1.0 - w, 0.0, w];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0.0, 1.0 - w, w];
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    [1.0 - v - w, v, w]
+}
+
+/// How far outside a triangle (in barycentric coordinates) a projection
+/// still counts as over it: a particle right above a vertex or an edge of
+/// a layer below (identical pieces stacked) is over every triangle there.
+const OVER_TOLERANCE: f64 = 1e-6;
+
+/// Barycentric weights of `p`'s projection on triangle `abc`'s plane when
+/// it falls inside the triangle (clamped to it), None otherwise.
+fn projection_over(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<[f64; 3]> {
+    let (e1, e2, r) = (b - a, c - a, p - a);
+    let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d20, d21) = (r.dot(e1), r.dot(e2));
+    let denom = d00 * d11 - d01 * d01;
+    if denom <= 1e-300 {
+        return None;
+    }
+    let v = (d11 * d20 - d01 * d21) / denom;
+    let w = (d00 * d21 - d01 * d20) / denom;
+    let u = 1.0 - v - w;
+    if u < -OVER_TOLERANCE || v < -OVER_TOLERANCE || w < -OVER_TOLERANCE {
+        return None;
+    }
+    let [u, v, w] = [u, v, w].map(|x| x.max(0.0));
+    let sum = u + v + w;
+    Some([u / sum, v / sum, w / sum])
+}
+
+/// Parameters `(s, t)` of the closest points `p0 + s(p1 − p0)`,
+/// `q0 + t(q1 − q0)` of two segments (Ericson 5.1.9).
+fn closest_segment_segment(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> (f64, f64) {
+    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
+    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
+    const EPS: f64 = 1e-30;
+    if a <= EPS && e <= EPS {
+        return (0.0, 0.0);
+    }
+    if a <= EPS {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = d1.dot(r);
+    if e <= EPS {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > EPS {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+/// The weights of the pair's four particles in its contact: the first
+/// feature's point minus the second's (vertex–face: `p − Σ βq`), with the
+/// contact normal pointing from the second feature to the first at the
+/// kept side, and the signed distance along it [m]. None when the feature
+/// points are not over each other (a vertex beside the triangle, edges
+/// whose closest points are at an end: another pair covers those).
+fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4], DVec3, f64)> {
+    match *pair {
+        Pair::VertexFace { side, over, .. } => {
+            let [p, a, b, c] = x;
+            let n = (b - a).cross(c - a);
+            let len = n.length();
+            if len < 1e-18 {
+                return None;
+            }
+            let n = n / len * side;
+            let d = n.dot(p - a);
+            if d >= cloth_thickness || (d <= -cloth_thickness && !over) {
+                return None;
+            }
+            let w = projection_over(p, a, b, c)?;
+            Some(([1.0, -w[0], -w[1], -w[2]], n, d))
+        }
+        Pair::EdgeEdge {
+            reference, over, ..
+        } => {
+            let [a0, a1, b0, b1] = x;
+            let (s, t) = closest_segment_segment(a0, a1, b0, b1);
+            if s <= 0.0 || s >= 1.0 || t <= 0.0 || t >= 1.0 {
+                return None;
+            }
+            let cross = (a1 - a0).cross(b1 - b0);
+            let scale = (a1 - a0).length() * (b1 - b0).length();
+            if cross.length() <= 1e-6 * scale {
+                return None; // parallel edges: the vertex–face pairs hold them
+            }
+            // Normal from the second edge to the first, on the start side.
+            let mut n = cross.normalize();
+            if n.dot(reference) > 0.0 {
+                n = -n;
+            }
+            let pa = a0.lerp(a1, s);
+            let pb = b0.lerp(b1, t);
+            let d = n.dot(pa - pb);
+            if d >= cloth_thickness || (d <= -cloth_thickness && !over) {
+                return None;
+            }
+            Some(([1.0 - s, s, -(1.0 - t), -t], n, d))
+        }
+    }
+}
+
+/// Runs the stage on the step just proposed: `state.positions_prev` → `state.positions`.
+/// `recheck(i, x)` re-runs the object collision of particle i for a moved
+/// end position and returns the corrected one.
+pub fn push(
+    model: &Model,
+    cloth: &ClothCollision,
+    x0: &[DVec3],
+    x: &mut [DVec3],
+    v: &mut [DVec3],
+    resting: &[bool],
+    scratch: &mut ClothScratch,
+) -> ClothStepReport {
+    let h = cloth.thickness;
+    let mut report = ClothStepReport::default();
+    find_pairs(model, cloth, x0, x, margin(cloth), scratch);
+    scratch.before.clear();
+    scratch.before.extend_from_slice(x);
+
+    // Proximity: push pairs apart to the thickness. A particle that rested
+    // on an object at the step's start is held by it: the layer above moves,
+    // not it. (One that only reached the object this step may have passed
+    // through the layer resting there, and must be free to go back.)
+    scratch.weights.clear();
+    scratch.weights.extend(
+        model
+            .inverse_mass
+            .iter()
+            .zip(resting)
+            .map(|(&w, &r)| if r { 0.0 } else { w }),
+    );
+    let w = &scratch.weights;
+    // Gauss–Seidel over the pairs in their (fixed) order: each push sees
+    // the ones before it, so a particle in several pairs gets its full
+    // correction (a Jacobi average would dilute it), and the bits do not
+    // depend on the thread count.
+    let mut depth = vec![0.0f64; scratch.pairs.len()];
+    for _ in 0..cloth.settings.iterations {
+        let mut any = false;
+        for (k, pair) in scratch.pairs.iter().enumerate() {
+            let ids = pair.stencil(cloth, model);
+            let pos = ids.map(|i| x[i as usize]);
+            let Some((c, normal, d)) = contact(pair, pos, h) else {
+                continue;
+            };
+            let wsum: f64 = (0..4).map(|k| c[k] * c[k] * w[ids[k] as usize]).sum();
+            if wsum <= 0.0 {
+                continue;
+            }
+            // No particle moves farther than the gap: where only particles
+            // of small weight in the contact point can move (the others
+            // held), the full correction would fling them.
+            let lambda = (h - d) / wsum;
+            let largest = (0..4)
+                .map(|k| (lambda * c[k] * w[ids[k] as usize]).abs())
+                .fold(0.0, f64::max);
+            let lambda = lambda * ((h - d) / largest).min(1.0);
+            for j in 0..4 {
+                x[ids[j] as usize] += normal * (lambda * c[j] * w[ids[j] as usize]);
+            }
+            depth[k] += h - d;
+            any = true;
+        }
+        if !any {
+            break;
+        }
+    }
+    report.contacts = depth.iter().filter(|&&d| d > 0.0).count();
+
+    // Friction between the layers, on the pairs that were pushed: static
+    // cancels the relative slip of the step, kinetic reduces it by μ × push.
+    let mu = cloth.settings.friction;
+    if mu > 0.0 && report.contacts > 0 {
+        for (pair, &pushed) in scratch.pairs.iter().zip(&depth) {
+            if pushed <= 0.0 {
+                continue;
+            }
+            let ids = pair.stencil(cloth, model);
+            let pos = ids.map(|i| x[i as usize]);
+            let Some((c, normal, _)) = contact(pair, pos, h * (1.0 + 1e-6)) else {
+                continue;
+            };
+            let rel: DVec3 = (0..4).map(|k| (pos[k] - x0[ids[k] as usize]) * c[k]).sum();
+            let tangential = rel - normal * normal.dot(rel);
+            let slip = tangential.length();
+            let wsum: f64 = (0..4).map(|k| c[k] * c[k] * w[ids[k] as usize]).sum();
+            if slip <= 0.0 || wsum <= 0.0 {
+                continue;
+            }
+            let cancel = if slip <= mu * pushed {
+                tangential
+            } else {
+                tangential * (mu * pushed / slip)
+            };
+            let largest = (0..4)
+                .map(|k| (c[k] * w[ids[k] as usize] / wsum).abs())
+                .fold(0.0, f64::max);
+            let cancel = cancel * (1.0 / largest).min(1.0);
+            for j in 0..4 {
+                x[ids[j] as usize] -= cancel * (c[j] * w[ids[j] as usize] / wsum);
+            }
+        }
+    }
+
+    // Velocities: a pushed particle loses its speed against the push and
+    // gains none along it (inelastic; a deep push is a position fix, not a
+    // launch).
+    v.par_iter_mut()
+        .zip(x.par_iter())
+        .zip(scratch.before.par_iter())
+        .with_min_len(4096)
+        .for_each(|((v, x), before)| {
+            let push = *x - *before;
+            let len = push.length();
+            if len > 0.0 {
+                let dir = push / len;
+                let against = v.dot(dir);
+                if against < 0.0 {
+                    *v -= dir * against;
+                }
+            }
+        });
+    report
+}
+
+/// Stage 4, after the object collision stages: holds every particle of a
+/// pair whose trajectory `x0 → x` crosses at its start, until none does.
+pub fn fail_safe(
+    model: &Model,
+    cloth: &ClothCollision,
+    x0: &[DVec3],
+    x: &mut [DVec3],
+    v: &mut [DVec3],
+    scratch: &mut ClothScratch,
+    report: &mut ClothStepReport,
+) {
+    let n = model.particle_count();
+    // Fail-safe: no trajectory may cross. The pairs found hold for the
+    // trajectories as they now are unless a push moved a particle by more
+    // than the margin: then they are found again.
+    let moved = x
+        .par_iter()
+        .zip(scratch.before.par_iter())
+        .with_min_len(4096)
+        .map(|(x, b)| (*x - *b).length())
+        .reduce(|| 0.0, f64::max);
+    if moved > margin(cloth) {
+        find_pairs(model, cloth, x0, x, 0.0, scratch);
+    }
+    scratch.held.clear();
+    scratch.held.resize(n, false);
+    let mut fresh: Vec<u32> = Vec::new();
+    loop {
+        report.rounds += 1;
+        let held = &scratch.held;
+        let xs: &[DVec3] = x;
+        let check_all = report.rounds == 1;
+        let mark: Vec<bool> = if check_all {
+            Vec::new()
+        } else {
+            let mut m = vec![false; n];
+            for &i in &fresh {
+                m[i as usize] = true;
+            }
+            m
+        };
+        let crossing: Vec<[u32; 4]> = scratch
+            .pairs
+            .par_iter()
+            .with_min_len(1024)
+            .filter_map(|pair| {
+                let ids = pair.stencil(cloth, model);
+                if !check_all && !ids.iter().any(|&i| mark[i as usize]) {
+                    return None;
+                }
+                if ids.iter().all(|&i| held[i as usize]) {
+                    return None;
+                }
+                let start = ids.map(|i| x0[i as usize]);
+                let end = ids.map(|i| xs[i as usize]);
+                let crosses = match pair {
+                    Pair::VertexFace { .. } => crosses_vertex_face(start, end),
+                    Pair::EdgeEdge { .. } => crosses_edge_edge(start, end),
+                };
+                crosses.then_some(ids)
+            })
+            .collect();
+        fresh.clear();
+        for ids in crossing {
+            for i in ids {
+                if !scratch.held[i as usize] {
+                    scratch.held[i as usize] = true;
+                    fresh.push(i);
+                }
+            }
+        }
+        if fresh.is_empty() {
+            break;
+        }
+        for &i in &fresh {
+            x[i as usize] = x0[i as usize];
+        }
+        report.held += fresh.len();
+        if report.rounds > 10_000 {
+            break; // cannot happen: each round holds a new particle
+        }
+    }
+
+    for (v, &held) in v.iter_mut().zip(&scratch.held) {
+        if held {
+            *v = DVec3::ZERO;
+        }
+    }
+}
+
+/// How far the positions may move after the pairs were found, with the
+/// pairs still valid [m].
+fn margin(cloth: &ClothCollision) -> f64 {
+    cloth.thickness
+}
+
+/// The broad phase: fills `scratch.pairs` with the pairs that may come
+/// within the thickness during the step `x0 → x1`, from the triangle pairs
+/// whose swept boxes overlap. A pair is dropped when its distance at the
+/// start, less the distance its particles travel, is still more than the
+/// thickness (distance is 1-Lipschitz in the motion): this leaves out the
+/// flat neighbourhood of each particle.
+fn find_pairs(
+    model: &Model,
+    cloth: &ClothCollision,
+    x0: &[DVec3],
+    x1: &[DVec3],
+    margin: f64,
+    scratch: &mut ClothScratch,
+) {
+    // Boxes grown by the margin, pairs kept within twice it: the pairs
+    // then also hold for end positions moved by up to `margin`.
+    let h = cloth.thickness + margin;
+    let keep = cloth.thickness + 2.0 * margin;
+    let travel = |i: u32| (x1[i as usize] - x0[i as usize]).length();
+    let swept_triangle = |t: &[u32; 3]| {
+        let mut b = Aabb::EMPTY;
+        for &i in t {
+            b.grow(x0[i as usize]);
+            b.grow(x1[i as usize]);
+        }
+        b.inflated(h)
+    };
+    model
+        .triangles
+        .par_iter()
+        .with_min_len(4096)
+        .map(swept_triangle)
+        .collect_into_vec(&mut scratch.triangle_boxes);
+    scratch.hash.build(&scratch.triangle_boxes, cloth.cell);
+    let (hash, boxes) = (&scratch.hash, &scratch.triangle_boxes);
+    let fixed = |ids: [u32; 4]| ids.iter().all(|&i| model.inverse_mass[i as usize] == 0.0);
+    let swept = |ids: &[u32]| {
+        let mut b = Aabb::EMPTY;
+        for &i in ids {
+            b.grow(x0[i as usize]);
+            b.grow(x1[i as usize]);
+        }
+        b
+    };
+    let vertex_face = |p: u32, t: u32, out: &mut Vec<Pair>| {
+        let tri = model.triangles[t as usize];
+        if !swept(&[p]).inflated(h).overlaps(&boxes[t as usize])
+            || tri.iter().any(|&q| cloth.related(p, q))
+            || fixed([p, tri[0], tri[1], tri[2]])
+        {
+            return;
+        }
+        let p0 = x0[p as usize];
+        let [a, b, c] = tri.map(|i| x0[i as usize]);
+        let w = closest_on_triangle(p0, a, b, c);
+        let q = a * w[0] + b * w[1] + c * w[2];
+        let reach = travel(p) + tri.iter().map(|&i| travel(i)).fold(0.0, f64::max);
+        if (p0 - q).length() - reach > keep {
+            return;
+        }
+        let normal = (b - a).cross(c - a);
+        let side = if normal.dot(p0 - a) >= 0.0 { 1.0 } else { -1.0 };
+        let over = projection_over(p0, a, b, c).is_some();
+        out.push(Pair::VertexFace { p, t, side, over });
+    };
+    let edge_edge = |e: u32, f: u32, out: &mut Vec<Pair>| {
+        let [a0, a1] = cloth.edges[e as usize];
+        let [b0, b1] = cloth.edges[f as usize];
+        if !swept(&[a0, a1]).inflated(h).overlaps(&swept(&[b0, b1]))
+            || [a0, a1]
+                .iter()
+                .any(|&i| cloth.related(i, b0) || cloth.related(i, b1))
+            || fixed([a0, a1, b0, b1])
+        {
+            return;
+        }
+        let (p, q) = (x0[a0 as usize], x0[a1 as usize]);
+        let (r, s) = (x0[b0 as usize], x0[b1 as usize]);
+        let (sa, tb) = closest_segment_segment(p, q, r, s);
+        let mut reference = r.lerp(s, tb) - p.lerp(q, sa);
+        let reach = travel(a0).max(travel(a1)) + travel(b0).max(travel(b1));
+        if reference.length() - reach > keep {
+            return;
+        }
+        let over = sa > 0.0 && sa < 1.0 && tb > 0.0 && tb < 1.0;
+        if reference.length_squared() < 1e-24 {
+            reference = (q - p).cross(s - r);
+        }
+        out.push(Pair::EdgeEdge {
+            a: e,
+            b: f,
+            reference,
+            over,
+        });
+    };
+    const CHUNK: usize = 512;
+    let nt = model.triangles.len();
+    let found: Vec<Vec<Pair>> = (0..nt.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            for ta in (c * CHUNK) as u32..((c + 1) * CHUNK).min(nt) as u32 {
+                let (va, ea) = (
+                    model.triangles[ta as usize],
+                    cloth.triangle_edges[ta as usize],
+                );
+                let own_a = cloth.owned[ta as usize];
+                hash.for_each_overlap(boxes, ta, |tb| {
+                    let (vb, eb) = (
+                        model.triangles[tb as usize],
+                        cloth.triangle_edges[tb as usize],
+                    );
+                    let own_b = cloth.owned[tb as usize];
+                    for k in 0..3 {
+                        if own_a & (1 << k) != 0 {
+                            vertex_face(va[k], tb, &mut out);
+                        }
+                        if own_b & (1 << k) != 0 {
+                            vertex_face(vb[k], ta, &mut out);
+                        }
+                    }
+                    for i in 0..3 {
+                        if own_a & (8 << i) == 0 {
+                            continue;
+                        }
+                        for j in 0..3 {
+                            if own_b & (8 << j) != 0 {
+                                let (e, f) = (ea[i].min(eb[j]), ea[i].max(eb[j]));
+                                edge_edge(e, f, &mut out);
+                            }
+                        }
+                    }
+                });
+            }
+            out
+        })
+        .collect();
+    scratch.pairs.clear();
+    scratch.pairs.extend(found.into_iter().flatten());
+}
+
+/// Times in [0, 1] where `(B(t) × C(t)) · P(t) = 0` for linear `B, C, P`
+/// (four points coplanar), ascending; at most 3 roots plus the ends.
+fn coplanar_times(b: [DVec3; 2], c: [DVec3; 2], p: [DVec3; 2]) -> ([f64; 6], usize) {
+    let (b0, b1, c0, c1, p0, p1) = (b[0], b[1], c[0], c[1], p[0], p[1]);
+    let x0 = b0.cross(c0);
+    let x1 = b0.cross(c1) + b1.cross(c0);
+    let x2 = b1.cross(c1);
+    let k = [
+        x0.dot(p0),
+        x1.dot(p0) + x0.dot(p1),
+        x2.dot(p0) + x1.dot(p1),
+        x2.dot(p1),
+    ];
+    let f = |t: f64| ((k[3] * t + k[2]) * t + k[1]) * t + k[0];
+    // Split [0, 1] at the turning points, then bisect each sign change.
+    let mut cuts = [0.0, 1.0, 1.0, 1.0];
+    let mut ncuts = 1;
+    let (qa, qb, qc) = (3.0 * k[3], 2.0 * k[2], k[1]);
+    let mut turning = [f64::NAN; 2];
+    if qa.abs() > 1e-300 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            turning = [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)];
+            if turning[0] > turning[1] {
+                turning.swap(0, 1);
+            }
+        }
+    } else if qb.abs() > 1e-300 {
+        turning[0] = -qc / qb;
+    }
+    for t in turning {
+        if t > 0.0 && t < 1.0 {
+            cuts[ncuts] = t;
+            ncuts += 1;
+        }
+    }
+    cuts[ncuts] = 1.0;
+    ncuts += 1;
+    let scale = k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let tiny = 1e-12 * scale;
+    let mut times = [0.0; 6];
+    let mut count = 0;
+    for w in cuts[..ncuts].windows(2) {
+        let (mut lo, mut hi) = (w[0], w[1]);
+        let (flo, fhi) = (f(lo), f(hi));
+        if flo.abs() <= tiny || fhi.abs() <= tiny {
+            if flo.abs() <= tiny {
+                times[count] = lo;
+                count += 1;
+            }
+            if fhi.abs() <= tiny {
+                times[count] = hi;
+                count += 1;
+            }
+            continue;
+        }
+        if (flo < 0.0) == (fhi < 0.0) {
+            continue;
+        }
+        let neg_lo = flo < 0.0;
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            if (f(mid) < 0.0) == neg_lo {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        times[count] = 0.5 * (lo + hi);
+        count += 1;
+    }
+    (times, count)
+}
+
+/// Distance below which two features meeting at a coplanar time count as
+/// crossing [m]: far below any thickness, above rounding.
+const CROSSING_DISTANCE: f64 = 1e-7;
+
+/// Does particle 0 pass through triangle (1, 2, 3) between `start` and `end`?
+fn crosses_vertex_face(start: [DVec3; 4], end: [DVec3; 4]) -> bool {
+    let at = |t: f64| [0, 1, 2, 3].map(|k| start[k].lerp(end[k], t));
+    let b = [
+        start[2] - start[1],
+        (end[2] - end[1]) - (start[2] - start[1]),
+    ];
+    let c = [
+        start[3] - start[1],
+        (end[3] - end[1]) - (start[3] - start[1]),
+    ];
+    let p = [
+        start[0] - start[1],
+        (end[0] - end[1]) - (start[0] - start[1]),
+    ];
+    let (times, count) = coplanar_times(b, c, p);
+    times[..count].iter().any(|&t| {
+        let [p, a, b, c] = at(t);
+        let w = closest_on_triangle(p, a, b, c);
+        (p - (a * w[0] + b * w[1] + c * w[2])).length() < CROSSING_DISTANCE
+    })
+}
+
+/// Do edges (0, 1) and (2, 3) pass through each other between `start` and `end`?
+fn crosses_edge_edge(start: [DVec3; 4], end: [DVec3; 4]) -> bool {
+    let at = |t: f64| [0, 1, 2, 3].map(|k| start[k].lerp(end[k], t));
+    let rel = |k: usize| {
+        [
+            start[k] - start[0],
+            (end[k] - end[0]) - (start[k] - start[0]),
+        ]
+    };
+    let (times, count) = coplanar_times(rel(1), rel(3), rel(2));
+    times[..count].iter().any(|&t| {
+        let [a0, a1, b0, b1] = at(t);
+        let (s, u) = closest_segment_segment(a0, a1, b0, b1);
+        (a0.lerp(a1, s) - b0.lerp(b1, u)).length() < CROSSING_DISTANCE
+    })
+}
+
+/// What [`untangle`] did to the initial placement.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UntangleReport {
+    /// Intersecting triangle pairs between pieces of different layers at
+    /// the start, and after untangling.
+    pub intersections_before: usize,
+    pub intersections_after: usize,
+    /// Particles moved outward.
+    pub moved_particles: usize,
+    pub passes: usize,
+}
+
+/// The untangling pass over the initial placement: where a piece of a
+/// higher layer intersects one of a lower layer, the higher piece's
+/// particles near the lower triangle are moved to the lower piece's outside
+/// (its side away from the nearest object; its normal's side without
+/// objects), at the thickness, until no such pair intersects (at most 20
+/// passes). Pieces of one layer are left as placed. Returns the positions.
+pub fn untangle(model: &Model, cloth: &ClothCollision) -> (Vec<DVec3>, UntangleReport) {
+    let mut x = model.initial_positions.clone();
+    let mut report = UntangleReport::default();
+    let layers: Vec<i32> = model.pieces.iter().map(|p| p.layer).collect();
+    if layers.iter().all(|&l| l == layers[0]) {
+        return (x, report);
+    }
+    let mut piece_of = vec![0usize; model.triangles.len()];
+    for (k, p) in model.pieces.iter().enumerate() {
+        piece_of[p.triangles.clone()].fill(k);
+    }
+    let mut moved = vec![false; x.len()];
+    let h = cloth.thickness;
+    for pass in 0..=20 {
+        let pairs = intersecting_pairs(model, cloth, &x, |t, u| {
+            layers[piece_of[t as usize]] != layers[piece_of[u as usize]]
+        });
+        if pass == 0 {
+            report.intersections_before = pairs.len();
+        }
+        report.intersections_after = pairs.len();
+        if pairs.is_empty() || pass == 20 {
+            break;
+        }
+        report.passes += 1;
+        let mut push = vec![DVec3::ZERO; x.len()];
+        for (t, u) in pairs {
+            let (low, high) = if layers[piece_of[t as usize]] < layers[piece_of[u as usize]] {
+                (t, u)
+            } else {
+                (u, t)
+            };
+            let [a, b, c] = model.triangles[low as usize].map(|i| x[i as usize]);
+            let mut n = (b - a).cross(c - a).normalize_or_zero();
+            let centre = (a + b + c) / 3.0;
+            let nearest = model
+                .objects
+                .iter()
+                .filter_map(|o| o.closest_within(centre, 0.5))
+                .min_by(|p, q| (*p - centre).length().total_cmp(&(*q - centre).length()));
+            if let Some(q) = nearest {
+                if n.dot(centre - q) < 0.0 {
+                    n = -n;
+                }
+            }
+            for i in model.triangles[high as usize] {
+                let d = n.dot(x[i as usize] - a);
+                if d < h {
+                    let want = n * (h - d);
+                    if want.length() > push[i as usize].length() {
+                        push[i as usize] = want;
+                    }
+                }
+            }
+        }
+        for (i, p) in push.iter().enumerate() {
+            if *p != DVec3::ZERO {
+                x[i] += *p;
+                moved[i] = true;
+            }
+        }
+    }
+    report.moved_particles = moved.iter().filter(|&&m| m).count();
+    (x, report)
+}
+
+/// Intersecting pairs of cloth triangles `(t, u)`, `t < u`, that `keep`
+/// accepts, by the exact test; neighbours (sharing a particle or a seam
+/// partner) excluded. In triangle order.
+fn intersecting_pairs(
+    model: &Model,
+    cloth: &ClothCollision,
+    positions: &[DVec3],
+    keep: impl Fn(u32, u32) -> bool + Sync,
+) -> Vec<(u32, u32)> {
+    let boxes: Vec<Aabb> = model
+        .triangles
+        .iter()
+        .map(|t| Aabb::from_points(t.map(|i| positions[i as usize])))
+        .collect();
+    let mut hash = SpatialHash::default();
+    hash.build(&boxes, cloth.cell);
+    let found: Vec<Vec<(u32, u32)>> = (0..model.triangles.len() as u32)
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|t| {
+            let a = model.triangles[t as usize];
+            let pa = a.map(|i| positions[i as usize]);
+            let mut out = Vec::new();
+            hash.for_each_overlap(&boxes, t, |u| {
+                let b = model.triangles[u as usize];
+                if !keep(t, u) || a.iter().any(|&i| b.iter().any(|&j| cloth.related(i, j))) {
+                    return;
+                }
+                if triangles_intersect(pa, b.map(|i| positions[i as usize])) {
+                    out.push((t, u));
+                }
+            });
+            out
+        })
+        .collect();
+    found.into_iter().flatten().collect()
+}
+
+/// Pairs of cloth triangles that intersect, by an exact test (Shewchuk's
+/// orientation predicates): triangles sharing a particle or a seam partner
+/// are neighbours and not counted.
+pub fn count_self_intersections(model: &Model, positions: &[DVec3]) -> usize {
+    let own;
+    let cloth = match &model.self_collision {
+        Some(c) => c,
+        None => {
+            own = ClothCollision::new(model, SelfCollision::default());
+            &own
+        }
+    };
+    intersecting_pairs(model, cloth, positions, |_, _| true).len()
+}
+
+fn orient(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    let p = |v: DVec3| robust::Coord3D {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    };
+    robust::orient3d(p(a), p(b), p(c), p(d))
+}
+
+/// Does segment `pq` cross triangle `abc` (properly: touching and coplanar
+/// cases do not count)?
+fn segment_crosses_triangle(p: DVec3, q: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
+    let (sp, sq) = (orient(a, b, c, p), orient(a, b, c, q));
+    if sp == 0.0 || sq == 0.0 || (sp > 0.0) == (sq > 0.0) {
+        return false;
+    }
+    let s1 = orient(p, q, a, b);
+    let s2 = orient(p, q, b, c);
+    let s3 = orient(p, q, c, a);
+    (s1 > 0.0 && s2 > 0.0 && s3 > 0.0) || (s1 < 0.0 && s2 < 0.0 && s3 < 0.0)
+}
+
+/// Two triangles intersect when an edge of one crosses the other.
+pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
+    (0..3).any(|k| segment_crosses_triangle(a[k], a[(k + 1) % 3], b))
+        || (0..3).any(|k| segment_crosses_triangle(b[k], b[(k + 1) % 3], a))
+}
