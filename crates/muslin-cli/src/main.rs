@@ -56,6 +56,9 @@ enum Command {
     View(commands::view::ViewArgs),
     /// Render a picture of an output folder without GPU or browser.
     Render(commands::render::RenderArgs),
+    /// Run the validation scenes (cantilever, Cusick drape, hanging sheet)
+    /// and print simulated vs reference values.
+    Validate(commands::validate::ValidateArgs),
 }
 
 fn main() {
@@ -127,6 +130,7 @@ fn dispatch(cli: &Cli) -> Result<(), CliError> {
         Command::Resume(args) => resume(args),
         Command::View(args) => commands::view::run(args, cli.quiet),
         Command::Render(args) => commands::render::run(args, cli.quiet),
+        Command::Validate(args) => commands::validate::run(args, cli.quiet),
     }
 }
 

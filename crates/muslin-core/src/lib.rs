@@ -8,6 +8,8 @@ pub mod collision;
 pub mod fabric;
 pub mod forces;
 pub mod implicit;
+pub mod library;
+pub mod measurement;
 pub mod mesh;
 pub mod model;
 pub mod pattern;

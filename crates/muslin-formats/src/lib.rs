@@ -22,6 +22,7 @@ pub mod solid;
 mod stl;
 pub mod svg;
 mod text;
+pub mod validate;
 
 pub use dxf_aama::{parse_dxf_aama, read_dxf_aama};
 pub use error::{FormatError, Location};

@@ -121,11 +121,70 @@ impl Context<'_> {
 struct SceneFile {
     name: Option<String>,
     simulation: Option<Spanned<SimulationSpec>>,
-    fabric: Option<Spanned<Fabric>>,
+    fabric: Option<Spanned<FabricSpec>>,
     #[serde(default, rename = "object")]
     objects: Vec<Spanned<ObjectSpec>>,
     #[serde(default, rename = "piece")]
     pieces: Vec<Spanned<PieceSpec>>,
+}
+
+/// `[fabric]`: a library fabric (`preset = "wang2011/gray-interlock"`, see
+/// docs/fabrics.md) or the engine's default, with any field overridden.
+/// Every field of [`Fabric`] is here (tests/library.rs checks it).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FabricSpec {
+    preset: Option<Spanned<String>>,
+    density: Option<f64>,
+    thickness: Option<f64>,
+    stretch_warp: Option<f64>,
+    stretch_weft: Option<f64>,
+    shear: Option<f64>,
+    bending: Option<f64>,
+    stretch_damping: Option<f64>,
+    damping: Option<f64>,
+    drag: Option<f64>,
+    friction: Option<muslin_core::Friction>,
+}
+
+impl FabricSpec {
+    fn build(self, ctx: &Context, span: &Range<usize>) -> Result<Fabric, FormatError> {
+        let mut f = match &self.preset {
+            None => Fabric::default(),
+            Some(name) => match muslin_core::library::find(name.get_ref()) {
+                Some(entry) => entry.fabric,
+                None => {
+                    return Err(ctx.at(
+                        &name.span(),
+                        format!(
+                            "fabric.preset: unknown fabric \"{}\"; expected one of: {}",
+                            name.get_ref(),
+                            muslin_core::library::names().join(", ")
+                        ),
+                    ))
+                }
+            },
+        };
+        let set = |field: &mut f64, value: Option<f64>| {
+            if let Some(v) = value {
+                *field = v;
+            }
+        };
+        set(&mut f.density, self.density);
+        set(&mut f.thickness, self.thickness);
+        set(&mut f.stretch_warp, self.stretch_warp);
+        set(&mut f.stretch_weft, self.stretch_weft);
+        set(&mut f.shear, self.shear);
+        set(&mut f.bending, self.bending);
+        set(&mut f.stretch_damping, self.stretch_damping);
+        set(&mut f.damping, self.damping);
+        set(&mut f.drag, self.drag);
+        if let Some(friction) = self.friction {
+            f.friction = friction;
+        }
+        f.validate().map_err(|message| ctx.at(span, message))?;
+        Ok(f)
+    }
 }
 
 #[derive(Default, Deserialize)]
@@ -286,14 +345,13 @@ fn stem(path: &Path) -> String {
 impl SceneFile {
     fn build(self, ctx: &Context, base_dir: &Path) -> Result<BuiltScene, FormatError> {
         let name = self.name.unwrap_or_else(|| stem(ctx.path));
-        let mut fabric = Fabric::default();
-        if let Some(spanned) = self.fabric {
-            let span = spanned.span();
-            fabric = spanned.into_inner();
-            fabric
-                .validate()
-                .map_err(|message| ctx.at(&span, message))?;
-        }
+        let fabric = match self.fabric {
+            Some(spanned) => {
+                let span = spanned.span();
+                spanned.into_inner().build(ctx, &span)?
+            }
+            None => Fabric::default(),
+        };
         let (sim_span, sim) = match self.simulation {
             Some(s) => (s.span(), s.into_inner()),
             None => (0..0, SimulationSpec::default()),

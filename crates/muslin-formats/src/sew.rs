@@ -40,23 +40,16 @@ impl Default for SewOptions {
     }
 }
 
-/// The default garment fabric: a cotton/polyester interlock knit as measured
-/// by Wang, Ramamoorthi & O'Brien 2011 ("gray-interlock", t-shirt, 60 %
-/// cotton): 187 g/m², 16.6 / 34.5 N/m warp/weft and 36.9 N/m shear at small
-/// strain, bending 2.3e-5 N·m (warp/bias mean); 1 mm thick (GarmentCode's
-/// simulator setting), friction 0.5.
+/// The default garment fabric: the library's `wang2011/gray-interlock`, a
+/// cotton/polyester interlock knit (t-shirt, 60 % cotton) as measured by
+/// Wang, O'Brien & Ramamoorthi 2011 and mapped in
+/// [`muslin_core::library::Wang2011Measurement`]: 187 g/m², 33 / 69 N/m
+/// warp/weft and 18 N/m shear at small strain, bending 4.7e-6 N·m; 1 mm
+/// thick (GarmentCode's simulator setting), friction 0.5.
 pub fn sewing_fabric() -> Fabric {
-    Fabric {
-        density: 0.187,
-        thickness: 0.001,
-        stretch_warp: 16.6,
-        stretch_weft: 34.5,
-        shear: 36.9,
-        bending: 2.3e-5,
-        stretch_damping: 0.002,
-        damping: 0.5,
-        ..Fabric::default()
-    }
+    muslin_core::library::find("wang2011/gray-interlock")
+        .expect("the library has wang2011/gray-interlock")
+        .fabric
 }
 
 /// The pattern on `body` (named `body_name`), as a scene ready to run.

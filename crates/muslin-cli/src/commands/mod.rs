@@ -7,6 +7,7 @@ pub mod render;
 pub mod resume;
 pub mod run;
 pub mod sew;
+pub mod validate;
 pub mod view;
 
 use crate::error::{exit, CliError};

@@ -1,0 +1,139 @@
+//! `muslin validate [--json FILE] [--quick] [--fabric NAME]...`: the
+//! validation scenes (cantilever, Cusick drape, hanging sheet; see
+//! `muslin_formats::validate` and docs/fabrics.md), one line per scene and
+//! fabric: simulated value, reference, relative error, verdict.
+
+use crate::error::CliError;
+use muslin_core::library::{self, LibraryFabric};
+use muslin_formats::validate::{self, Check, ValidationPlan};
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct ValidateArgs {
+    /// Also write the checks as JSON to FILE (written to a temporary file
+    /// and renamed).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Coarser spacings (5 mm strip, 10 mm Cusick, 20 mm sheet): the tests'
+    /// settings, about ten times faster.
+    #[arg(long)]
+    pub quick: bool,
+    /// Run the cantilever and hanging-sheet scenes on these library fabrics
+    /// only (default: every Wang 2011 fabric and the presets). Repeatable.
+    #[arg(long, value_name = "NAME")]
+    pub fabric: Vec<String>,
+    /// Leave out the Cusick drape test (the slowest scene).
+    #[arg(long)]
+    pub no_cusick: bool,
+}
+
+pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
+    // Check every input before the first simulation.
+    let fabrics: Vec<LibraryFabric> = if args.fabric.is_empty() {
+        library::library()
+            .into_iter()
+            .filter(|f| !f.name.starts_with("petrak2025/"))
+            .collect()
+    } else {
+        args.fabric
+            .iter()
+            .map(|name| {
+                library::find(name).ok_or_else(|| {
+                    CliError::input(format!(
+                        "--fabric: unknown fabric \"{name}\"; expected one of: {}",
+                        library::names().join(", ")
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    if let Some(path) = &args.json {
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
+        if !dir.is_dir() || path.is_dir() {
+            return Err(CliError::input(format!(
+                "--json {}: expected a file path in an existing folder",
+                path.display()
+            )));
+        }
+    }
+    let plan = if args.quick {
+        ValidationPlan {
+            cantilever_spacing: 0.005,
+            cusick_spacing: 0.01,
+            sheet_spacing: 0.02,
+        }
+    } else {
+        ValidationPlan::full()
+    };
+    let mut checks = Vec::new();
+    let mut print = |batch: Vec<Check>| {
+        for c in &batch {
+            if !quiet {
+                let _ = writeln!(std::io::stdout(), "{}", line(c));
+            }
+        }
+        checks.extend(batch);
+    };
+    if !quiet {
+        let _ = writeln!(
+            std::io::stdout(),
+            "{:<32} {:<28} {:>12} {:>12} {:>9}  verdict",
+            "scene",
+            "fabric",
+            "simulated",
+            "reference",
+            "rel.err"
+        );
+    }
+    print(validate::cantilever_checks(
+        &fabrics,
+        plan.cantilever_spacing,
+    ));
+    print(validate::sag_checks(&fabrics, plan.sheet_spacing));
+    if !args.no_cusick {
+        print(validate::cusick_checks(plan.cusick_spacing));
+    }
+    if let Some(path) = &args.json {
+        let text =
+            serde_json::to_string_pretty(&checks).map_err(|e| CliError::failure(e.to_string()))?;
+        muslin_formats::write_atomic_bytes(path, text.as_bytes()).map_err(CliError::output)?;
+    }
+    let failed = checks.iter().filter(|c| c.pass == Some(false)).count();
+    if !quiet {
+        let gated = checks.iter().filter(|c| c.pass.is_some()).count();
+        let _ = writeln!(
+            std::io::stdout(),
+            "{} of {gated} gated checks pass ({} reported without a gate)",
+            gated - failed,
+            checks.len() - gated
+        );
+    }
+    if failed > 0 {
+        return Err(CliError::failure(format!(
+            "{failed} validation check(s) failed (lines marked FAIL)"
+        )));
+    }
+    Ok(())
+}
+
+fn line(c: &Check) -> String {
+    let verdict = match c.pass {
+        Some(true) => format!("pass (±{:.0} %)", 100.0 * c.tolerance.unwrap_or(0.0)),
+        Some(false) => format!("FAIL (±{:.0} %)", 100.0 * c.tolerance.unwrap_or(0.0)),
+        None => "reported".into(),
+    };
+    let scene: String = c.scene.chars().take(32).collect();
+    format!(
+        "{scene:<32} {:<28} {:>12.5} {:>12.5} {:>+8.1}%  {verdict}; {}: {}",
+        c.fabric,
+        c.simulated,
+        c.reference,
+        100.0 * c.relative_error,
+        c.quantity,
+        c.note
+    )
+}

@@ -1,0 +1,157 @@
+//! The validation scenes (docs/fabrics.md, "Validation"): the engine's
+//! static drapes against analytical and measured references, and the same
+//! drape at 5, 10 and 20 mm spacing. Runtimes on the 2-core VM are in
+//! docs/fabrics.md.
+
+use muslin_core::library::{self, PETRAK2025};
+use muslin_formats::validate::{self, CANTILEVER_TOLERANCE, STRIP_WIDTH};
+
+fn fabric(name: &str) -> muslin_core::Fabric {
+    library::find(name).unwrap().fabric
+}
+
+/// ASTM D1388: the simulated bending length of the standard 25 mm strip is
+/// within 10 % of `(B / (w g))^(1/3)`.
+///
+/// Does not pass: at 2.5 mm spacing the strip reads 13.5 % (gray
+/// interlock) and 8.6 % (royal target) short, at 1.25 mm 10.0 % (gray
+/// interlock). A wider strip comes closer (20 cm: −7.9 % and −4.4 %): the
+/// engine's bending energy (squared mean curvature) lets a strip curl
+/// across its width at the cost of membrane strain only, and particles on a
+/// free edge carry no bending stencil. See docs/fabrics.md.
+#[test]
+#[ignore = "fails: the 25 mm strip bends 9-14 % short of the analytical bending length (docs/fabrics.md)"]
+fn cantilever_bending_length_within_10_percent() {
+    for name in ["wang2011/gray-interlock", "wang2011/royal-target"] {
+        let r = validate::cantilever(&fabric(name), 0.0025, STRIP_WIDTH, 0.0).unwrap();
+        let error = (r.bending_length_m - r.reference_m) / r.reference_m;
+        println!(
+            "{name}: c = {:.2} mm, reference {:.2} mm, {:+.1} %",
+            r.bending_length_m * 1e3,
+            r.reference_m * 1e3,
+            100.0 * error
+        );
+        assert!(error.abs() <= CANTILEVER_TOLERANCE, "{name}: {error:+.3}");
+    }
+}
+
+/// The cantilever measures what it should: the bending length grows as
+/// B^(1/3) — doubling B lengthens the simulated c by 2^(1/3) = 1.26 within
+/// 3 %, whatever the engine's offset from the reference.
+#[test]
+fn cantilever_bending_length_scales_as_the_cube_root_of_rigidity() {
+    let base = fabric("wang2011/royal-target");
+    let stiffer = muslin_core::Fabric {
+        bending: 2.0 * base.bending,
+        ..base.clone()
+    };
+    let a = validate::cantilever(&base, 0.005, STRIP_WIDTH, 0.0).unwrap();
+    let b = validate::cantilever(&stiffer, 0.005, STRIP_WIDTH, 0.0).unwrap();
+    let ratio = b.bending_length_m / a.bending_length_m;
+    println!(
+        "c {:.2} → {:.2} mm, ratio {ratio:.4}",
+        a.bending_length_m * 1e3,
+        b.bending_length_m * 1e3
+    );
+    assert!((ratio / 2f64.cbrt() - 1.0).abs() < 0.03, "ratio {ratio}");
+}
+
+/// The hanging sheet's mid-span sag is Irvine's elastic catenary within
+/// 1 % (measured: 0.04 %), on a soft knit and two stiff wovens.
+#[test]
+fn hanging_sheet_sag_matches_the_elastic_catenary() {
+    for name in [
+        "wang2011/gray-interlock",
+        "wang2011/royal-target",
+        "wang2011/11oz-black-denim",
+    ] {
+        let r = validate::hanging_sheet(&fabric(name), 0.01).unwrap();
+        let error = (r.sag_m - r.reference_m) / r.reference_m;
+        println!(
+            "{name}: sag {:.4} m, catenary {:.4} m, {:+.3} %",
+            r.sag_m,
+            r.reference_m,
+            100.0 * error
+        );
+        assert!(r.settled, "{name} did not settle");
+        assert!(error.abs() < 0.01, "{name}: {error:+.4}");
+    }
+}
+
+/// Resolution independence: the same fabric at 5, 10 and 20 mm gives the
+/// same drape. Stated tolerances: 1 % for the hanging sheet's sag
+/// (stretch-dominated), 10 % for the tip drop of a leather sheet clamped
+/// along one edge (bending-dominated: at 20 mm its 10 cm overhang is five
+/// particles; measured +7.7 % at 20 mm, +3.0 % at 10 mm against 5 mm).
+#[test]
+fn same_drape_at_5_10_and_20_mm() {
+    let interlock = fabric("wang2011/gray-interlock");
+    let sags: Vec<f64> = [0.005, 0.01, 0.02]
+        .iter()
+        .map(|&h| validate::hanging_sheet(&interlock, h).unwrap().sag_m)
+        .collect();
+    let leather = fabric("leather");
+    let drops: Vec<f64> = [0.005, 0.01, 0.02]
+        .iter()
+        .map(|&h| {
+            let r = validate::clamped_sheet(&leather, h, 0.1, 0.2).unwrap();
+            assert!(r.settled);
+            r.tip_drop_m
+        })
+        .collect();
+    println!("sag {sags:?} m; tip drop {drops:?} m");
+    for k in 1..3 {
+        assert!((sags[k] / sags[0] - 1.0).abs() < 0.01, "sag {sags:?}");
+        assert!(
+            (drops[k] / drops[0] - 1.0).abs() < 0.10,
+            "tip drop {drops:?}"
+        );
+    }
+}
+
+/// Cusick drape (30 cm on 18 cm): the drape coefficient rises with the
+/// bending length across fabrics far apart (silk 1.2 cm, jersey 1.4 cm,
+/// cotton 2.1 cm, leather 3.3 cm), every one has nodes, and none is
+/// outside 0–100 %.
+#[test]
+fn cusick_drape_rises_with_bending_length() {
+    let mut last = f64::NEG_INFINITY;
+    for name in ["silk", "jersey", "cotton", "leather"] {
+        let r = validate::cusick(&fabric(name), 0.01).unwrap();
+        println!(
+            "{name}: DC {:.1} %, {} nodes",
+            r.drape_coefficient_pct, r.nodes
+        );
+        assert!(r.settled, "{name} did not settle");
+        assert!((0.0..=100.0).contains(&r.drape_coefficient_pct));
+        assert!(r.nodes >= 3, "{name}: {} nodes", r.nodes);
+        assert!(
+            r.drape_coefficient_pct > last,
+            "{name} drapes less than the one before"
+        );
+        last = r.drape_coefficient_pct;
+    }
+}
+
+/// Cusick drape on Petrak et al. 2025's six fabrics: the simulated drape
+/// coefficients in the measured order (Spearman ρ ≥ 0.8).
+///
+/// Does not pass: ρ = 0.49 at 10 mm, 0.54 at 5 mm; the simulated DCs are
+/// 19-33 % against 22-55 % measured (docs/fabrics.md).
+#[test]
+#[ignore = "fails: Spearman 0.49 (10 mm) / 0.54 (5 mm), simulated DC 19-33 % vs measured 22-55 %"]
+fn cusick_drape_order_matches_petrak2025() {
+    let (mut simulated, mut measured) = (Vec::new(), Vec::new());
+    for p in &PETRAK2025 {
+        let r = validate::cusick(&p.fabric().fabric, 0.01).unwrap();
+        println!(
+            "{}: DC {:.1} % (measured {:.1} %), {} nodes",
+            p.id, r.drape_coefficient_pct, p.drape_measured_pct, r.nodes
+        );
+        simulated.push(r.drape_coefficient_pct);
+        measured.push(p.drape_measured_pct);
+    }
+    let rho = validate::spearman(&simulated, &measured);
+    println!("Spearman {rho:.3}");
+    assert!(rho >= 0.8, "rho {rho}");
+}
