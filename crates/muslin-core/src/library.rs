@@ -96,8 +96,9 @@ impl Wang2011Measurement {
     /// `½ (k0 G00² + 2 k1 G00 G11 + k2 G11² + k3 G01²)` with `k = 2 c` (its
     /// `evaluate_stretching_sample` doubles the table) and G the Green
     /// strain. For small strain `G00 = ε_warp`, `G11 = ε_weft`,
-    /// `G01 = γ/2`, so against muslin's `½ k_warp ε_warp² + ½ k_weft ε_weft²
-    /// + ½ k_shear γ²`: `k_warp = 2 c11`, `k_weft = 2 c22`,
+    /// `G01 = γ/2`, so against muslin's
+    /// `½ k_warp ε_warp² + ½ k_weft ε_weft² + ½ k_shear γ²`:
+    /// `k_warp = 2 c11`, `k_weft = 2 c22`,
     /// `k_shear = 2 c33 / 4 = c33 / 2`. The Poisson coupling c12 has no
     /// counterpart in muslin and is dropped; negative samples are clamped
     /// to 0 as ARCSim does.

@@ -623,32 +623,36 @@ impl ValidationPlan {
 
 /// Tolerance of the cantilever check (the 10 %).
 pub const CANTILEVER_TOLERANCE: f64 = 0.10;
-/// Tolerance of the hanging sheet's sag.
-pub const SAG_TOLERANCE: f64 = 0.03;
+/// Tolerance of the hanging sheet's sag: 1 % (the reference leaves out
+/// bending, whose bending length of 1–3 cm against a 25 cm sag is a small
+/// correction).
+pub const SAG_TOLERANCE: f64 = 0.01;
 
-/// The cantilever checks for `fabrics`.
-pub fn cantilever_checks(fabrics: &[LibraryFabric], spacing: f64) -> Vec<Check> {
-    fabrics
-        .iter()
-        .map(|f| match cantilever(&f.fabric, spacing, STRIP_WIDTH, 0.0) {
-            Ok(r) => Check::new(
-                "cantilever (ASTM D1388, 41.5°)",
-                &f.name,
-                "bending length [m]",
-                r.bending_length_m,
-                r.reference_m,
-                Some(CANTILEVER_TOLERANCE),
-                "(B / (w g))^(1/3) from the fabric's bending rigidity and areal density",
-                format!(
-                    "overhang {:.1} mm at 41.5° ({} runs), spacing {:.1} mm",
-                    r.overhang_m * 1e3,
-                    r.runs.len(),
-                    spacing * 1e3
-                ),
+/// The cantilever check of one library fabric.
+pub fn cantilever_check(f: &LibraryFabric, spacing: f64) -> Check {
+    match cantilever(&f.fabric, spacing, STRIP_WIDTH, 0.0) {
+        Ok(r) => Check::new(
+            "cantilever (ASTM D1388, 41.5°)",
+            &f.name,
+            "bending length [m]",
+            r.bending_length_m,
+            r.reference_m,
+            Some(CANTILEVER_TOLERANCE),
+            "(B / (w g))^(1/3) from the fabric's bending rigidity and areal density",
+            format!(
+                "overhang {:.1} mm at 41.5° ({} runs), spacing {:.2} mm{}",
+                r.overhang_m * 1e3,
+                r.runs.len(),
+                spacing * 1e3,
+                if r.runs.iter().all(|r| r.settled) {
+                    ""
+                } else {
+                    ", NOT all settled"
+                }
             ),
-            Err(e) => failed("cantilever (ASTM D1388, 41.5°)", &f.name, &e),
-        })
-        .collect()
+        ),
+        Err(e) => failed("cantilever (ASTM D1388, 41.5°)", &f.name, &e),
+    }
 }
 
 /// A check whose simulation failed: NaN values, failing.
@@ -667,79 +671,84 @@ fn failed(scene: &str, fabric: &str, why: &str) -> Check {
     }
 }
 
-/// The hanging-sheet checks for `fabrics`.
-pub fn sag_checks(fabrics: &[LibraryFabric], spacing: f64) -> Vec<Check> {
-    fabrics
-        .iter()
-        .map(|f| match hanging_sheet(&f.fabric, spacing) {
-            Ok(r) => Check::new(
-                "hanging sheet (1 m strip, ends 0.8 m apart)",
+/// The hanging-sheet check of one library fabric.
+pub fn sag_check(f: &LibraryFabric, spacing: f64) -> Check {
+    match hanging_sheet(&f.fabric, spacing) {
+        Ok(r) => Check::new(
+            "hanging sheet (1 m strip, ends 0.8 m apart)",
+            &f.name,
+            "mid-span sag [m]",
+            r.sag_m,
+            r.reference_m,
+            Some(SAG_TOLERANCE),
+            "Irvine 1981 elastic catenary, EA = stretch_warp × width",
+            format!(
+                "spacing {:.0} mm{}",
+                spacing * 1e3,
+                if r.settled { "" } else { ", NOT settled" }
+            ),
+        ),
+        Err(e) => failed("hanging sheet", &f.name, &e),
+    }
+}
+
+/// The Cusick check of one of Petrak et al. 2025's fabrics: the drape
+/// coefficient against the measured one (reported, not gated: the
+/// reference is a transcription and the tester's scatter is several
+/// points), the node count in the note; with the simulated DC for
+/// [`cusick_order_check`].
+pub fn cusick_check(
+    p: &muslin_core::library::Petrak2025Fabric,
+    spacing: f64,
+) -> (Check, Option<f64>) {
+    use muslin_core::library::PETRAK2025_CITATION;
+    let f = p.fabric();
+    match cusick(&f.fabric, spacing) {
+        Ok(r) => (
+            Check::new(
+                "Cusick drape (30 cm on 18 cm)",
                 &f.name,
-                "mid-span sag [m]",
-                r.sag_m,
-                r.reference_m,
-                Some(SAG_TOLERANCE),
-                "Irvine 1981 elastic catenary, EA = stretch_warp × width",
+                "drape coefficient [%]",
+                r.drape_coefficient_pct,
+                p.drape_measured_pct,
+                None,
+                PETRAK2025_CITATION,
                 format!(
-                    "spacing {:.0} mm{}",
+                    "{} nodes; CLO3D simulated {:.1} %; spacing {:.1} mm, {} particles{}",
+                    r.nodes,
+                    p.drape_clo3d_pct,
                     spacing * 1e3,
+                    r.particles,
                     if r.settled { "" } else { ", NOT settled" }
                 ),
             ),
-            Err(e) => failed("hanging sheet", &f.name, &e),
-        })
-        .collect()
+            Some(r.drape_coefficient_pct),
+        ),
+        Err(e) => (failed("Cusick drape", &f.name, &e), None),
+    }
 }
 
-/// The Cusick checks on Petrak 2025's fabrics: per fabric the drape
-/// coefficient against the measured one (reported, not gated: the
-/// reference is a transcription and the tester's scatter is several
-/// points), node count (reported), and one line for the rank order across
-/// fabrics (Spearman ρ of simulated vs measured DC, reference 1).
-pub fn cusick_checks(spacing: f64) -> Vec<Check> {
-    use muslin_core::library::{PETRAK2025, PETRAK2025_CITATION};
-    let mut checks = Vec::new();
-    let (mut simulated, mut measured) = (Vec::new(), Vec::new());
-    for p in &PETRAK2025 {
-        let f = p.fabric();
-        match cusick(&f.fabric, spacing) {
-            Ok(r) => {
-                simulated.push(r.drape_coefficient_pct);
-                measured.push(p.drape_measured_pct);
-                checks.push(Check::new(
-                    "Cusick drape (30 cm on 18 cm)",
-                    &f.name,
-                    "drape coefficient [%]",
-                    r.drape_coefficient_pct,
-                    p.drape_measured_pct,
-                    None,
-                    PETRAK2025_CITATION,
-                    format!(
-                        "{} nodes; CLO3D simulated {:.1} %; spacing {:.1} mm, {} particles{}",
-                        r.nodes,
-                        p.drape_clo3d_pct,
-                        spacing * 1e3,
-                        r.particles,
-                        if r.settled { "" } else { ", NOT settled" }
-                    ),
-                ));
-            }
-            Err(e) => checks.push(failed("Cusick drape", &f.name, &e)),
-        }
-    }
-    if simulated.len() == PETRAK2025.len() {
-        checks.push(Check::new(
-            "Cusick drape (30 cm on 18 cm)",
-            "petrak2025/M1-M6",
-            "Spearman rank correlation of DC, simulated vs measured",
-            spearman(&simulated, &measured),
-            1.0,
-            None,
-            PETRAK2025_CITATION,
-            "1 = the same order as measured".into(),
-        ));
-    }
-    checks
+/// Gate of the Cusick order across fabrics: Spearman ρ of simulated vs
+/// measured DC at least this.
+pub const CUSICK_ORDER_MIN: f64 = 0.8;
+
+/// The order of the simulated drape coefficients against the measured
+/// ones: Spearman ρ, reference 1, passing at [`CUSICK_ORDER_MIN`].
+pub fn cusick_order_check(simulated: &[f64], measured: &[f64]) -> Check {
+    let rho = spearman(simulated, measured);
+    let mut c = Check::new(
+        "Cusick drape (30 cm on 18 cm)",
+        "petrak2025/M1-M6",
+        "Spearman rank correlation of DC, simulated vs measured",
+        rho,
+        1.0,
+        None,
+        muslin_core::library::PETRAK2025_CITATION,
+        format!("1 = the measured order; passes at ρ ≥ {CUSICK_ORDER_MIN}"),
+    );
+    c.tolerance = Some(1.0 - CUSICK_ORDER_MIN);
+    c.pass = Some(rho >= CUSICK_ORDER_MIN);
+    c
 }
 
 #[cfg(test)]

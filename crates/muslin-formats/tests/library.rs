@@ -79,7 +79,7 @@ fn petrak2025_table_matches_drape_reference_csv() {
     for line in text.lines().filter(|l| l.starts_with("PETRAK2025,")) {
         // Fields after the quoted source: fabric_id, fabric, fibre, weave,
         // weight_gsm, thickness_mm, B_warp, B_weft, ...
-        let after_source = line.splitn(2, "\",").nth(1).unwrap();
+        let after_source = line.split_once("\",").unwrap().1;
         let fields: Vec<&str> = after_source.split(',').collect();
         let id = fields[0];
         let p = PETRAK2025.iter().find(|p| p.id == id).unwrap();

@@ -4,7 +4,9 @@
 //! docs/fabrics.md.
 
 use muslin_core::library::{self, PETRAK2025};
-use muslin_formats::validate::{self, CANTILEVER_TOLERANCE, STRIP_WIDTH};
+use muslin_formats::validate::{
+    self, CANTILEVER_TOLERANCE, CUSICK_ORDER_MIN, SAG_TOLERANCE, STRIP_WIDTH,
+};
 
 fn fabric(name: &str) -> muslin_core::Fabric {
     library::find(name).unwrap().fabric
@@ -74,7 +76,7 @@ fn hanging_sheet_sag_matches_the_elastic_catenary() {
             100.0 * error
         );
         assert!(r.settled, "{name} did not settle");
-        assert!(error.abs() < 0.01, "{name}: {error:+.4}");
+        assert!(error.abs() < SAG_TOLERANCE, "{name}: {error:+.4}");
     }
 }
 
@@ -153,5 +155,5 @@ fn cusick_drape_order_matches_petrak2025() {
     }
     let rho = validate::spearman(&simulated, &measured);
     println!("Spearman {rho:.3}");
-    assert!(rho >= 0.8, "rho {rho}");
+    assert!(rho >= CUSICK_ORDER_MIN, "rho {rho}");
 }

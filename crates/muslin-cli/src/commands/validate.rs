@@ -73,7 +73,9 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
     let mut print = |batch: Vec<Check>| {
         for c in &batch {
             if !quiet {
-                let _ = writeln!(std::io::stdout(), "{}", line(c));
+                let mut out = std::io::stdout();
+                let _ = writeln!(out, "{}", line(c));
+                let _ = out.flush();
             }
         }
         checks.extend(batch);
@@ -89,13 +91,25 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
             "rel.err"
         );
     }
-    print(validate::cantilever_checks(
-        &fabrics,
-        plan.cantilever_spacing,
-    ));
-    print(validate::sag_checks(&fabrics, plan.sheet_spacing));
+    for f in &fabrics {
+        print(vec![validate::cantilever_check(f, plan.cantilever_spacing)]);
+    }
+    for f in &fabrics {
+        print(vec![validate::sag_check(f, plan.sheet_spacing)]);
+    }
     if !args.no_cusick {
-        print(validate::cusick_checks(plan.cusick_spacing));
+        let (mut simulated, mut measured) = (Vec::new(), Vec::new());
+        for p in &library::PETRAK2025 {
+            let (check, dc) = validate::cusick_check(p, plan.cusick_spacing);
+            if let Some(dc) = dc {
+                simulated.push(dc);
+                measured.push(p.drape_measured_pct);
+            }
+            print(vec![check]);
+        }
+        if simulated.len() == library::PETRAK2025.len() {
+            print(vec![validate::cusick_order_check(&simulated, &measured)]);
+        }
     }
     if let Some(path) = &args.json {
         let text =

@@ -1,0 +1,75 @@
+//! `muslin validate`: its report lines, the JSON file, and bad input.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn muslin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_muslin"))
+        .args(args)
+        .output()
+        .expect("the muslin binary runs")
+}
+
+fn bad_input(o: &Output) -> String {
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "stderr: {e}");
+    assert!(e.starts_with("error: "), "stderr: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+#[test]
+fn validate_writes_one_check_per_scene_and_fabric() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("checks.json");
+    let o = muslin(&[
+        "validate",
+        "--quick",
+        "--no-cusick",
+        "--fabric",
+        "wang2011/royal-target",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let checks: Vec<Value> =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("JSON written")).unwrap();
+    assert_eq!(checks.len(), 2, "{checks:?}");
+    for c in &checks {
+        assert_eq!(c["fabric"], "wang2011/royal-target");
+        for key in ["simulated", "reference", "relative_error"] {
+            assert!(c[key].as_f64().is_some_and(f64::is_finite), "{key} in {c}");
+        }
+        assert!(stdout.contains(c["scene"].as_str().unwrap().get(..20).unwrap()));
+    }
+    // The exit status says whether every gated check passed.
+    let failed = checks.iter().any(|c| c["pass"] == Value::Bool(false));
+    assert_eq!(
+        o.status.code(),
+        Some(if failed { 1 } else { 0 }),
+        "{stdout}"
+    );
+    assert!(stdout.contains("gated checks pass"), "{stdout}");
+    // Nothing but the JSON is left in the folder (temp file renamed).
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn validate_rejects_an_unknown_fabric_and_a_bad_json_path() {
+    let e = bad_input(&muslin(&["validate", "--fabric", "wang2011/tweed"]));
+    assert!(e.contains("unknown fabric \"wang2011/tweed\""), "{e}");
+    assert!(e.contains("wang2011/gray-interlock"), "{e}");
+    let e = bad_input(&muslin(&[
+        "validate",
+        "--json",
+        "/nonexistent/folder/checks.json",
+    ]));
+    assert!(e.contains("--json /nonexistent/folder/checks.json"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let e = bad_input(&muslin(&[
+        "validate",
+        "--json",
+        dir.path().to_str().unwrap(),
+    ]));
+    assert!(e.contains("expected a file path"), "{e}");
+}
