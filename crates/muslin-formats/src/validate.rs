@@ -414,8 +414,27 @@ pub fn elastic_catenary_sag(length: f64, span: f64, ea: f64, w: f64) -> f64 {
 /// bending length of 1–3 cm against a 25 cm sag that is a small correction
 /// the reference leaves out.
 pub fn hanging_sheet(fabric: &Fabric, spacing: f64) -> Result<SagResult, String> {
+    hanging_sheet_on_grain(fabric, spacing, false)
+}
+
+/// [`hanging_sheet`] with the strip cut along the weft when `along_weft`
+/// (the piece's grain line at 90° to its length: `EA = stretch_weft ×
+/// width`), so the sag checks that the grain line turns the fabric.
+pub fn hanging_sheet_on_grain(
+    fabric: &Fabric,
+    spacing: f64,
+    along_weft: bool,
+) -> Result<SagResult, String> {
     let contour = Contour::rectangle(SHEET_LENGTH, SHEET_WIDTH);
     let mut piece = Piece::new("sheet", contour.clone(), spacing);
+    if along_weft {
+        piece.grain_angle = std::f64::consts::FRAC_PI_2;
+    }
+    let stiffness = if along_weft {
+        fabric.stretch_weft
+    } else {
+        fabric.stretch_warp
+    };
     piece.pins = Pins::Points(rest_points(&contour, spacing, |p| {
         p.x <= 1e-9 || p.x >= SHEET_LENGTH - 1e-9
     }));
@@ -455,7 +474,7 @@ pub fn hanging_sheet(fabric: &Fabric, spacing: f64) -> Result<SagResult, String>
         reference_m: elastic_catenary_sag(
             length,
             span,
-            fabric.stretch_warp * SHEET_WIDTH,
+            stiffness * SHEET_WIDTH,
             fabric.density * STANDARD_GRAVITY * SHEET_WIDTH,
         ),
         settled,

@@ -80,6 +80,29 @@ fn hanging_sheet_sag_matches_the_elastic_catenary() {
     }
 }
 
+/// The grain line turns the fabric: navy sparkle sweat stretches 3.8×
+/// more easily along the weft (6.5 vs 25.0 N/m); cut along the weft
+/// (grain_angle 90°) the strip sags as the weft's catenary, along the warp
+/// as the warp's, and the two differ.
+#[test]
+fn grain_line_selects_warp_or_weft_stiffness() {
+    let f = fabric("wang2011/navy-sparkle-sweat");
+    let warp = validate::hanging_sheet_on_grain(&f, 0.01, false).unwrap();
+    let weft = validate::hanging_sheet_on_grain(&f, 0.01, true).unwrap();
+    println!(
+        "warp: sag {:.4} (catenary {:.4}); weft: sag {:.4} (catenary {:.4}) m",
+        warp.sag_m, warp.reference_m, weft.sag_m, weft.reference_m
+    );
+    for r in [&warp, &weft] {
+        assert!(r.settled);
+        assert!(
+            (r.sag_m / r.reference_m - 1.0).abs() < SAG_TOLERANCE,
+            "{r:?}"
+        );
+    }
+    assert!(weft.sag_m > warp.sag_m + 0.005, "{warp:?} {weft:?}");
+}
+
 /// Resolution independence: the same fabric at 5, 10 and 20 mm gives the
 /// same drape. Stated tolerances: 1 % for the hanging sheet's sag
 /// (stretch-dominated), 10 % for the tip drop of a leather sheet clamped
