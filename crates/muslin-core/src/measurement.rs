@@ -16,6 +16,7 @@
 //! is said at each function and in docs/fabrics.md.
 
 use crate::fabric::Fabric;
+use serde::{Deserialize, Serialize};
 
 /// Standard gravity [m/s²] (the g of `B = w g c³`).
 pub const STANDARD_GRAVITY: f64 = 9.80665;
@@ -55,9 +56,19 @@ pub fn bending_length_from_overhang(overhang: f64, incline_deg: f64) -> f64 {
     overhang * ((0.5 * t).cos() / (8.0 * t.tan())).cbrt()
 }
 
+/// Checks that every value of a data sheet is a positive number; names the
+/// first that is not (`what.field`).
+fn positive(what: &str, values: &[(&str, f64)]) -> Result<(), String> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(format!("{what}.{name} must be a positive number, got {v}")),
+        None => Ok(()),
+    }
+}
+
 /// A cantilever test (ASTM D1388 option A, BS 3356): bending lengths in the
 /// two directions and the areal density.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Cantilever {
     /// Bending length along the warp [cm] (strip cut along the warp).
     pub bending_length_warp_cm: f64,
@@ -68,6 +79,17 @@ pub struct Cantilever {
 }
 
 impl Cantilever {
+    pub fn validate(&self) -> Result<(), String> {
+        positive(
+            "cantilever",
+            &[
+                ("bending_length_warp_cm", self.bending_length_warp_cm),
+                ("bending_length_weft_cm", self.bending_length_weft_cm),
+                ("weight_gsm", self.weight_gsm),
+            ],
+        )
+    }
+
     /// `fabric` with its density and bending rigidity from this test: the
     /// rigidity is the mean of the warp and weft `w g c³` (muslin's bending
     /// is isotropic).
@@ -84,7 +106,8 @@ impl Cantilever {
 
 /// A Kawabata KES-F data sheet (KES-FB1 tensile and shear, FB2 bending, FB3
 /// compression for thickness, weight), in its units.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Kes {
     /// W: weight [mg/cm²].
     pub weight_mg_per_cm2: f64,
@@ -102,6 +125,22 @@ pub struct Kes {
 }
 
 impl Kes {
+    pub fn validate(&self) -> Result<(), String> {
+        positive(
+            "kes",
+            &[
+                ("weight_mg_per_cm2", self.weight_mg_per_cm2),
+                ("thickness_mm", self.thickness_mm),
+                ("bending_warp", self.bending_warp),
+                ("bending_weft", self.bending_weft),
+                ("shear_warp", self.shear_warp),
+                ("shear_weft", self.shear_weft),
+                ("emt_warp_pct", self.emt_warp_pct),
+                ("emt_weft_pct", self.emt_weft_pct),
+            ],
+        )
+    }
+
     /// `fabric` with this sheet's density, thickness, stretch, shear and
     /// bending (damping, drag and friction kept):
     ///
@@ -128,7 +167,8 @@ impl Kes {
 
 /// A CSIRO FAST data sheet (FAST-1 thickness, FAST-2 bending, FAST-3
 /// extension), in its units.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Fast {
     /// W: areal density [g/m²].
     pub weight_gsm: f64,
@@ -145,6 +185,21 @@ pub struct Fast {
 }
 
 impl Fast {
+    pub fn validate(&self) -> Result<(), String> {
+        positive(
+            "fast",
+            &[
+                ("weight_gsm", self.weight_gsm),
+                ("thickness_mm", self.thickness_mm),
+                ("bending_warp_unm", self.bending_warp_unm),
+                ("bending_weft_unm", self.bending_weft_unm),
+                ("e100_warp_pct", self.e100_warp_pct),
+                ("e100_weft_pct", self.e100_weft_pct),
+                ("eb5_pct", self.eb5_pct),
+            ],
+        )
+    }
+
     /// `fabric` with this sheet's values: `stretch = 100 gf/cm / E100`
     /// [N/m] (secant to 98 N/m), FAST's shear rigidity `G = 123 / EB5`
     /// [N/m] (De Boos & Tester 1994), `bending = mean(B)` [N·m].
@@ -199,5 +254,42 @@ mod tests {
         assert!((f.shear - 56.187).abs() < 1e-2);
         assert!((f.stretch_warp - 9806.65).abs() < 1e-6);
         assert!((f.stretch_weft - 4903.325).abs() < 1e-6);
+        assert!(kes.validate().is_ok());
+        let bad = Kes {
+            emt_weft_pct: 0.0,
+            ..kes
+        };
+        assert!(bad.validate().unwrap_err().contains("kes.emt_weft_pct"));
+    }
+
+    #[test]
+    fn fast_units() {
+        let fast = Fast {
+            weight_gsm: 200.0,
+            thickness_mm: 0.4,
+            bending_warp_unm: 10.0,
+            bending_weft_unm: 6.0,
+            e100_warp_pct: 2.0,
+            e100_weft_pct: 4.0,
+            eb5_pct: 1.23,
+        };
+        let f = fast.apply(&Fabric::default());
+        assert!((f.density - 0.2).abs() < 1e-15);
+        assert!((f.bending - 8e-6).abs() < 1e-18);
+        assert!((f.stretch_warp - 4903.325).abs() < 1e-9);
+        assert!((f.stretch_weft - 2451.6625).abs() < 1e-9);
+        assert!((f.shear - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn cantilever_sheet() {
+        let c = Cantilever {
+            bending_length_warp_cm: 2.0,
+            bending_length_weft_cm: 2.0,
+            weight_gsm: 200.0,
+        };
+        let f = c.apply(&Fabric::default());
+        assert!((f.bending - 15.69064e-6).abs() < 1e-10);
+        assert!((bending_length(f.bending, f.density) - 0.02).abs() < 1e-12);
     }
 }

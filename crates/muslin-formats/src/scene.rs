@@ -129,12 +129,17 @@ struct SceneFile {
 }
 
 /// `[fabric]`: a library fabric (`preset = "wang2011/gray-interlock"`, see
-/// docs/fabrics.md) or the engine's default, with any field overridden.
-/// Every field of [`Fabric`] is here (tests/library.rs checks it).
+/// docs/fabrics.md) or the engine's default, then a data sheet's values
+/// (`[fabric.kes]`, `[fabric.fast]` or `[fabric.cantilever]`, in the
+/// instrument's units), then any field given here. Every field of
+/// [`Fabric`] is here (tests/library.rs checks it).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FabricSpec {
     preset: Option<Spanned<String>>,
+    kes: Option<Spanned<muslin_core::measurement::Kes>>,
+    fast: Option<Spanned<muslin_core::measurement::Fast>>,
+    cantilever: Option<Spanned<muslin_core::measurement::Cantilever>>,
     density: Option<f64>,
     thickness: Option<f64>,
     stretch_warp: Option<f64>,
@@ -165,6 +170,27 @@ impl FabricSpec {
                 }
             },
         };
+        if let Some(kes) = &self.kes {
+            kes.get_ref()
+                .validate()
+                .map_err(|m| ctx.at(&kes.span(), format!("fabric.{m}")))?;
+            f = kes.get_ref().apply(&f);
+        }
+        if let Some(fast) = &self.fast {
+            if self.kes.is_some() {
+                return Err(ctx.at(&fast.span(), "fabric: give one data sheet, kes or fast"));
+            }
+            fast.get_ref()
+                .validate()
+                .map_err(|m| ctx.at(&fast.span(), format!("fabric.{m}")))?;
+            f = fast.get_ref().apply(&f);
+        }
+        if let Some(c) = &self.cantilever {
+            c.get_ref()
+                .validate()
+                .map_err(|m| ctx.at(&c.span(), format!("fabric.{m}")))?;
+            f = c.get_ref().apply(&f);
+        }
         let set = |field: &mut f64, value: Option<f64>| {
             if let Some(v) = value {
                 *field = v;

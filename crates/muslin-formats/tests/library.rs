@@ -221,3 +221,57 @@ fn sewing_fabric_is_the_library_interlock() {
         library::find("wang2011/gray-interlock").unwrap().fabric
     );
 }
+
+#[test]
+fn scene_fabric_from_a_kes_data_sheet() {
+    let f = scene_fabric(&format!(
+        "{PIECE}[fabric]\npreset = \"cotton\"\ndamping = 1.0\n[fabric.kes]\n\
+         weight_mg_per_cm2 = 12.38\nthickness_mm = 0.497\nbending_warp = 0.118\n\
+         bending_weft = 0.118\nshear_warp = 0.8\nshear_weft = 1.2\n\
+         emt_warp_pct = 4.0\nemt_weft_pct = 8.0\n"
+    ));
+    assert!((f.density - 0.1238).abs() < 1e-12);
+    assert!((f.bending - 0.118 * 9.80665e-5).abs() < 1e-12);
+    assert!((f.stretch_warp - 490.3325 / 0.04).abs() < 1e-6);
+    assert!((f.shear - 0.980665 * 180.0 / std::f64::consts::PI).abs() < 1e-9);
+    // The explicit field wins over the preset; the rest of the preset stays.
+    assert_eq!(f.damping, 1.0);
+    assert_eq!(f.friction, library::find("cotton").unwrap().fabric.friction);
+
+    let f = scene_fabric(&format!(
+        "{PIECE}[fabric]\ncantilever = {{ bending_length_warp_cm = 2.0, \
+         bending_length_weft_cm = 2.0, weight_gsm = 200 }}\n"
+    ));
+    assert!((f.bending - 0.2 * 9.80665 * 8e-6).abs() < 1e-12);
+    assert_eq!(f.density, 0.2);
+}
+
+#[test]
+fn bad_data_sheet_values_are_errors_at_their_table() {
+    let e = parse_scene(
+        &format!(
+            "{PIECE}[fabric]\ndensity = 0.2\n[fabric.fast]\nweight_gsm = 200\nthickness_mm = 0.4\n\
+             bending_warp_unm = 10\nbending_weft_unm = 6\ne100_warp_pct = 0\ne100_weft_pct = 4\neb5_pct = 1.2\n"
+        ),
+        Path::new("."),
+        Path::new("scene.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("fabric.fast.e100_warp_pct must be a positive number"),
+        "{e}"
+    );
+    assert!(e.starts_with("scene.toml:6:"), "at [fabric.fast]: {e}");
+    let e = parse_scene(
+        &format!("{PIECE}[fabric]\ncantilever = {{ bending_length_warp_cm = 2 }}\n"),
+        Path::new("."),
+        Path::new("scene.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("scene.toml:5:") && e.contains("missing field"),
+        "{e}"
+    );
+}
