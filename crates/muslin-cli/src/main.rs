@@ -59,6 +59,8 @@ enum Command {
     /// Run the validation scenes (cantilever, Cusick drape, hanging sheet)
     /// and print simulated vs reference values.
     Validate(commands::validate::ValidateArgs),
+    /// List the fabric library, or show one fabric's parameters and sources.
+    Fabrics(commands::fabrics::FabricsArgs),
 }
 
 fn main() {
@@ -131,6 +133,7 @@ fn dispatch(cli: &Cli) -> Result<(), CliError> {
         Command::View(args) => commands::view::run(args, cli.quiet),
         Command::Render(args) => commands::render::run(args, cli.quiet),
         Command::Validate(args) => commands::validate::run(args, cli.quiet),
+        Command::Fabrics(args) => commands::fabrics::run(args, cli.quiet),
     }
 }
 

@@ -1,4 +1,5 @@
-//! `muslin validate`: its report lines, the JSON file, and bad input.
+//! `muslin validate` and `muslin fabrics`: report lines, JSON files, bad
+//! input.
 
 use serde_json::Value;
 use std::process::{Command, Output};
@@ -72,4 +73,32 @@ fn validate_rejects_an_unknown_fabric_and_a_bad_json_path() {
         dir.path().to_str().unwrap(),
     ]));
     assert!(e.contains("expected a file path"), "{e}");
+}
+
+#[test]
+fn fabrics_lists_the_library_and_shows_one_with_sources() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("fabrics.json");
+    let o = muslin(&["fabrics", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for name in ["wang2011/gray-interlock", "petrak2025/M6", "leather"] {
+        assert!(stdout.contains(name), "{stdout}");
+    }
+    let all: Vec<Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(all.len(), muslin_core::library::library().len());
+    assert_eq!(all[0]["fabric"]["density"], 0.1238);
+
+    let o = muslin(&["fabrics", "wang2011/gray-interlock"]);
+    assert!(o.status.success());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("2 × c11 at zero strain"), "{stdout}");
+    assert!(stdout.contains("warp / bias / weft"), "{stdout}");
+
+    let e = bad_input(&muslin(&["fabrics", "tweed"]));
+    assert!(e.contains("unknown fabric \"tweed\""), "{e}");
+    let o = muslin(&["fabrics", "--json", "/nonexistent/folder/f.json"]);
+    let e = bad_input(&o);
+    assert!(e.contains("existing folder"), "{e}");
+    assert!(o.stdout.is_empty(), "nothing printed before the error");
 }

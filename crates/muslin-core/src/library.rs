@@ -21,7 +21,7 @@ use crate::fabric::{Fabric, Friction};
 use crate::measurement;
 
 /// A named fabric with its parameters and where each came from.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct LibraryFabric {
     /// `group/fabric` or a preset name.
     pub name: String,

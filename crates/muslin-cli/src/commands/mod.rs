@@ -3,6 +3,7 @@
 
 pub mod demo;
 pub mod drop;
+pub mod fabrics;
 pub mod render;
 pub mod resume;
 pub mod run;

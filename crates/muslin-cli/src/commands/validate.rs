@@ -49,16 +49,7 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
             .collect::<Result<_, _>>()?
     };
     if let Some(path) = &args.json {
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(std::path::Path::new("."));
-        if !dir.is_dir() || path.is_dir() {
-            return Err(CliError::input(format!(
-                "--json {}: expected a file path in an existing folder",
-                path.display()
-            )));
-        }
+        check_output_file("--json", path)?;
     }
     let plan = if args.quick {
         ValidationPlan {
@@ -129,6 +120,22 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
     if failed > 0 {
         return Err(CliError::failure(format!(
             "{failed} validation check(s) failed (lines marked FAIL)"
+        )));
+    }
+    Ok(())
+}
+
+/// A file `option` will write: its folder must exist and it must not be a
+/// folder (bad input, exit code 2, before any work is done).
+pub fn check_output_file(option: &str, path: &std::path::Path) -> Result<(), CliError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() || path.is_dir() {
+        return Err(CliError::input(format!(
+            "{option} {}: expected a file path in an existing folder",
+            path.display()
         )));
     }
     Ok(())
