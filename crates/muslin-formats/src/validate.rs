@@ -5,8 +5,9 @@
 //!
 //! - [`cantilever`]: ASTM D1388 option A / BS 3356 — a 25 mm strip held flat
 //!   on a platform, its overhang bending under its own weight; the overhang
-//!   at which the tip reaches the 41.5° incline gives the bending length by
-//!   Peirce's formula, compared with the analytical `(B / (w g))^(1/3)`;
+//!   at which the tip reaches the 41.5° incline gives the bending length
+//!   `c = l / 2` (ASTM D1388; the exact heavy elastica at 41.5°), compared
+//!   with the analytical `(B / (w g))^(1/3)`;
 //! - [`cusick`]: BS 5058 / ISO 9073-9 — a 30 cm disc clamped on an 18 cm
 //!   disc; drape coefficient and node count, compared with Petrak et al.
 //!   2025's measured values;
@@ -630,10 +631,11 @@ pub struct ValidationPlan {
 }
 
 impl ValidationPlan {
-    /// `muslin validate`'s spacings: 2.5 mm strip, 5 mm Cusick, 10 mm sheet.
+    /// `muslin validate`'s spacings: 1.25 mm strip (20 particles across
+    /// the 25 mm strip), 5 mm Cusick, 10 mm sheet.
     pub fn full() -> ValidationPlan {
         ValidationPlan {
-            cantilever_spacing: 0.0025,
+            cantilever_spacing: 0.00125,
             cusick_spacing: 0.005,
             sheet_spacing: 0.01,
         }

@@ -15,8 +15,8 @@ pub struct ValidateArgs {
     /// and renamed).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Coarser spacings (5 mm strip, 10 mm Cusick, 20 mm sheet): the tests'
-    /// settings, about ten times faster.
+    /// Coarser spacings (5 mm strip, 10 mm Cusick, 20 mm sheet): a minute
+    /// instead of twenty on a 2-core machine.
     #[arg(long)]
     pub quick: bool,
     /// Run the cantilever and hanging-sheet scenes on these library fabrics
