@@ -102,3 +102,27 @@ fn fabrics_lists_the_library_and_shows_one_with_sources() {
     assert!(e.contains("existing folder"), "{e}");
     assert!(o.stdout.is_empty(), "nothing printed before the error");
 }
+
+#[test]
+fn run_rejects_an_unknown_fabric_preset_with_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[[piece]]\nrectangle = [1, 1]\nspacing = 0.1\n[fabric]\npreset = \"tweed\"\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let e = bad_input(&muslin(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("scene.toml:5:"), "{e}");
+    assert!(
+        e.contains("unknown fabric \"tweed\"; expected one of: cotton"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing written for bad input");
+}
