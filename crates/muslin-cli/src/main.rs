@@ -56,6 +56,11 @@ enum Command {
     View(commands::view::ViewArgs),
     /// Render a picture of an output folder without GPU or browser.
     Render(commands::render::RenderArgs),
+    /// Run the validation scenes (cantilever, Cusick drape, hanging sheet)
+    /// and print simulated vs reference values.
+    Validate(commands::validate::ValidateArgs),
+    /// List the fabric library, or show one fabric's parameters and sources.
+    Fabrics(commands::fabrics::FabricsArgs),
 }
 
 fn main() {
@@ -127,6 +132,8 @@ fn dispatch(cli: &Cli) -> Result<(), CliError> {
         Command::Resume(args) => resume(args),
         Command::View(args) => commands::view::run(args, cli.quiet),
         Command::Render(args) => commands::render::run(args, cli.quiet),
+        Command::Validate(args) => commands::validate::run(args, cli.quiet),
+        Command::Fabrics(args) => commands::fabrics::run(args, cli.quiet),
     }
 }
 

@@ -3,10 +3,12 @@
 
 pub mod demo;
 pub mod drop;
+pub mod fabrics;
 pub mod render;
 pub mod resume;
 pub mod run;
 pub mod sew;
+pub mod validate;
 pub mod view;
 
 use crate::error::{exit, CliError};
