@@ -4,14 +4,7 @@
 //! exit codes: 0 success, 1 an output could not be written, 2 bad input or
 //! usage, 3 the simulation blew up (outputs still written).
 
-mod bench;
-mod commands;
-mod error;
-mod output;
-mod progress;
-mod render;
-
-pub use error::CliError;
+use muslin_cli::{bench, commands, error, CliError};
 
 use clap::{Parser, Subcommand};
 use std::io::Write;

@@ -256,12 +256,11 @@ impl Simulation {
                     // the last good state is the one before the whole step.
                     // (Its velocities are kept for the blow-up report's
                     // worst particles; below they are zeroed.)
+                    // (Into the same buffers: views of them stay valid.)
                     let velocities = std::mem::take(&mut self.state.velocities);
-                    self.state = State {
-                        positions_prev: before.positions.clone(),
-                        velocities,
-                        ..before
-                    };
+                    self.state.clone_from(&before);
+                    self.state.positions_prev.clone_from(&before.positions);
+                    self.state.velocities = velocities;
                 }
                 // Substeps count as one step of dt.
                 self.state.step = step + 1;

@@ -5,7 +5,12 @@ use crate::model::Model;
 use glam::DVec3;
 
 /// The simulation state, structure of arrays, one entry per particle.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+///
+/// `clone_from` keeps every buffer's allocation (the lengths are the
+/// model's, fixed): the Python bindings hand out numpy views of
+/// `positions`, `velocities` and `contact_forces`, which stay valid as long
+/// as these buffers are never replaced.
+#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Positions [m], shape (particle_count,).
     pub positions: Vec<DVec3>,
@@ -28,6 +33,36 @@ pub struct State {
     pub time: f64,
     /// Steps taken.
     pub step: u64,
+}
+
+impl Clone for State {
+    fn clone(&self) -> State {
+        State {
+            positions: self.positions.clone(),
+            positions_prev: self.positions_prev.clone(),
+            velocities: self.velocities.clone(),
+            contacts: self.contacts.clone(),
+            last_contacts: self.last_contacts.clone(),
+            contact_forces: self.contact_forces.clone(),
+            seams_closed_at: self.seams_closed_at.clone(),
+            time: self.time,
+            step: self.step,
+        }
+    }
+
+    /// Field by field, into the existing buffers (no reallocation when the
+    /// lengths match).
+    fn clone_from(&mut self, source: &State) {
+        self.positions.clone_from(&source.positions);
+        self.positions_prev.clone_from(&source.positions_prev);
+        self.velocities.clone_from(&source.velocities);
+        self.contacts.clone_from(&source.contacts);
+        self.last_contacts.clone_from(&source.last_contacts);
+        self.contact_forces.clone_from(&source.contact_forces);
+        self.seams_closed_at.clone_from(&source.seams_closed_at);
+        self.time = source.time;
+        self.step = source.step;
+    }
 }
 
 impl State {
