@@ -25,3 +25,21 @@ if command -v npm >/dev/null 2>&1; then
 fi
 echo "== cargo test"
 cargo test --workspace --release
+
+# ---------------------------------------------------------------------------
+# Python package (docs/python.md): a virtual environment in .venv, the build
+# and test tools from PyPI, `pip install .` (maturin builds crates/muslin-py),
+# then pytest (API, numpy views, errors, stubs, batches on the local engine
+# and on a Dask cluster started by the tests). Needs Python >= 3.9.
+# ---------------------------------------------------------------------------
+echo "== python: venv, pip install . (maturin), pytest"
+PYTHON=${PYTHON:-python3}
+if ! command -v "$PYTHON" >/dev/null 2>&1; then
+  echo "error: $PYTHON not found: the Python tests need Python >= 3.9 (set PYTHON)" >&2
+  exit 1
+fi
+[ -x .venv/bin/python ] || "$PYTHON" -m venv .venv
+.venv/bin/python -m pip install -q --disable-pip-version-check \
+  "maturin>=1.5,<2" "pytest>=7" "numpy>=1.21" "tqdm>=4" "mypy>=1.5" "dask[distributed]>=2023.1"
+.venv/bin/python -m pip install -q --disable-pip-version-check .
+.venv/bin/python -m pytest -q python/tests

@@ -26,6 +26,11 @@ use std::time::{Duration, Instant};
 /// A piece's name, particle range and triangle range (start, end).
 type PieceSpan = (String, (usize, usize), (usize, usize));
 
+/// Below this many particles and triangles a single step runs on the
+/// calling thread (the engine's loops below 16 384 items run inline: see
+/// `muslin_core::forces`); larger ones step on a pool worker, as `run`.
+const INLINE_ITEMS: usize = 16_384;
+
 /// Time between progress updates and Ctrl-C checks during `run`.
 const POLL: Duration = Duration::from_millis(100);
 
@@ -215,8 +220,13 @@ impl PySimulation {
         if self.sim.blow_up.is_some() {
             return Err(self.blow_up_error(py)?);
         }
-        if n == 1 && self.frames.is_none() {
-            // The fast path: one step, no thread hand-over.
+        let m = &self.sim.model;
+        if n == 1
+            && self.frames.is_none()
+            && m.particle_count().max(m.triangles.len()) < INLINE_ITEMS
+        {
+            // The fast path: one step on this thread, the GIL held (the
+            // engine runs loops this small inline, no pool hand-over).
             self.sim.step();
             self.check_buffers();
             if self.sim.blow_up.is_some() {
