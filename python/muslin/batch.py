@@ -316,10 +316,13 @@ def _clean_temporaries(out: Path) -> None:
         shutil.rmtree(stale, ignore_errors=True)
 
 
-def run_job(job: Union[Job, Mapping[str, Any]], out: str, threads: int = 1) -> Dict[str, Any]:
+def run_job(
+    job: Union[Job, Mapping[str, Any]], out: str, threads: int = 1, retry_failed: bool = False
+) -> Dict[str, Any]:
     """Runs one job into ``out/<name>/`` (written as a temporary folder and
     renamed when complete) and returns its summary row; a job whose folder
-    already holds a result is not run again. Never raises for a failure of
+    already holds a result is not run again (unless it failed and
+    ``retry_failed``). Never raises for a failure of
     the job itself: the row's ``status`` is ``failed`` or ``blow_up`` and
     ``error`` says why. ``threads``: engine threads for this process (the
     first job a process runs sets them)."""
@@ -333,7 +336,8 @@ def run_job(job: Union[Job, Mapping[str, Any]], out: str, threads: int = 1) -> D
     if (final / RESULT).is_file():
         with open(final / RESULT, encoding="utf-8") as f:
             done: Dict[str, Any] = json.load(f)
-        return done
+        if not (retry_failed and done.get("status") == "failed"):
+            return done
     run_id = uuid.uuid4().hex
     tmp = out_dir / f"{TMP_PREFIX}{job.name}-{run_id[:12]}"
     tmp.mkdir(parents=True)
@@ -459,12 +463,14 @@ def run(
     try:
         if pending:
             if address is not None:
-                _run_dask(pending, out_dir, address, threads_per_job or 1, job_list, bar)
+                _run_dask(
+                    pending, out_dir, address, threads_per_job or 1, retry_failed, job_list, bar
+                )
             else:
                 cores = os.cpu_count() or 1
                 n = max(1, min(workers or cores, len(pending)))
                 threads = threads_per_job or max(1, cores // n)
-                _run_local(pending, out_dir, n, threads, job_list, bar)
+                _run_local(pending, out_dir, n, threads, retry_failed, job_list, bar)
     finally:
         if bar is not None:
             bar.close()
@@ -478,11 +484,17 @@ def _finished(out: Path, all_jobs: Sequence[Job], bar: Any) -> None:
 
 
 def _run_local(
-    pending: Sequence[Job], out: Path, workers: int, threads: int, all_jobs: Sequence[Job], bar: Any
+    pending: Sequence[Job],
+    out: Path,
+    workers: int,
+    threads: int,
+    retry: bool,
+    all_jobs: Sequence[Job],
+    bar: Any,
 ) -> None:
     if workers == 1:
         for job in pending:
-            run_job(job, str(out), threads)
+            run_job(job, str(out), threads, retry)
             _finished(out, all_jobs, bar)
         return
     import multiprocessing
@@ -491,7 +503,9 @@ def _run_local(
     # spawn: a fresh interpreter per worker (no fork of a running engine).
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(run_job, asdict(job), str(out), threads): job for job in pending}
+        futures = {
+            pool.submit(run_job, asdict(job), str(out), threads, retry): job for job in pending
+        }
         for future in as_completed(futures):
             job = futures[future]
             try:
@@ -502,7 +516,13 @@ def _run_local(
 
 
 def _run_dask(
-    pending: Sequence[Job], out: Path, address: str, threads: int, all_jobs: Sequence[Job], bar: Any
+    pending: Sequence[Job],
+    out: Path,
+    address: str,
+    threads: int,
+    retry: bool,
+    all_jobs: Sequence[Job],
+    bar: Any,
 ) -> None:
     try:
         from distributed import Client, as_completed
@@ -517,6 +537,7 @@ def _run_dask(
                 asdict(job),
                 str(out),
                 threads,
+                retry,
                 key=f"muslin-{job.name}-{uuid.uuid4().hex[:8]}",
                 pure=False,
             ): job

@@ -188,8 +188,11 @@ def test_views_stay_valid_through_implicit_split_steps() -> None:
     sim = scene.simulation()
     x = sim.positions
     address = x.__array_interface__["data"][0]
-    report = sim.run(steps=30)
-    assert report["linear_solve"]["split_steps"] >= 0
+    # Velocities that tear the sheet apart in one step force splits.
+    rng = np.random.default_rng(1)
+    sim.set_velocities(rng.uniform(-5.0, 5.0, size=(sim.particle_count, 3)))
+    report = sim.run(steps=10)
+    assert report["linear_solve"]["split_steps"] > 0
     assert sim.positions.__array_interface__["data"][0] == address
     assert np.array_equal(x, sim.positions)
 
