@@ -88,6 +88,31 @@ def step_overhead(n: int, repeat: int) -> Dict[str, Any]:
     }
 
 
+def _burn(n: int) -> float:
+    t = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i * i
+    return time.perf_counter() - t
+
+
+def free_cores(n: int = 5_000_000) -> float:
+    """How many cores this machine gives us now: a pure-Python CPU loop run
+    once, then in one process per core at the same time; the ratio of the
+    work done per second (2.0 on an idle 2-core machine). The VM is shared
+    with other builds, so the batch ratio is read against it."""
+    import multiprocessing
+
+    cores = os.cpu_count() or 1
+    one = _burn(n)
+    with multiprocessing.get_context("spawn").Pool(cores) as pool:
+        pool.map(_burn, [1000] * cores)  # started
+        t = time.perf_counter()
+        pool.map(_burn, [n] * cores)
+        many = time.perf_counter() - t
+    return cores * one / many
+
+
 def batch_speed(jobs: int, repeat: int) -> Dict[str, Any]:
     patterns = SHARED / "patterns" / "garmentcodedata"
     body = SHARED / "bodies" / "makehuman_female_young_body_10k.obj"
@@ -97,8 +122,12 @@ def batch_speed(jobs: int, repeat: int) -> Dict[str, Any]:
     sequential: List[float] = []
     parallel: List[float] = []
     hashes: Dict[str, List[str]] = {}
+    loads: List[float] = []
+    free: List[float] = []
     for _ in range(repeat):
+        free.append(free_cores())
         for label, workers, times in (("sequential", 1, sequential), ("parallel", cores, parallel)):
+            loads.append(os.getloadavg()[0])
             out = Path(tempfile.mkdtemp(prefix=f"muslin-bench-{label}-"))
             t0 = time.perf_counter()
             rows = muslin.batch.run(
@@ -121,6 +150,10 @@ def batch_speed(jobs: int, repeat: int) -> Dict[str, Any]:
         "sequential_all_s": sequential,
         "parallel_all_s": parallel,
         "identical_results": same,
+        # Other processes on the machine: the 1-minute load average before each run.
+        "load_before_runs": loads,
+        # Cores free for us, measured before each repeat (see free_cores).
+        "free_cores": free,
     }
 
 
@@ -152,7 +185,9 @@ def main() -> int:
         print(
             f"batch: {b['jobs']} jobs, one after another {b['sequential_s']:.1f} s, "
             f"{b['cores']} workers {b['parallel_s']:.1f} s, ratio {b['ratio']:.2f} "
-            f"(median of {b['runs']}); identical results: {b['identical_results']}"
+            f"(median of {b['runs']}); identical results: {b['identical_results']}; "
+            f"load average before the runs {min(b['load_before_runs']):.1f}–{max(b['load_before_runs']):.1f}, "
+            f"free cores {min(b['free_cores']):.2f}–{max(b['free_cores']):.2f}"
         )
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=2) + "\n")

@@ -499,6 +499,7 @@ def _run_local(
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
     # spawn: a fresh interpreter per worker (no fork of a running engine).
     context = multiprocessing.get_context("spawn")
@@ -510,7 +511,16 @@ def _run_local(
             job = futures[future]
             try:
                 future.result()
-            except Exception as e:  # the worker process died
+            except BrokenProcessPool as e:
+                # Which job took the worker down is unknown: stop, keep what
+                # is finished, let a rerun resume.
+                raise RuntimeError(
+                    "muslin.batch: a worker process died (a crash, or this script starts the "
+                    "batch without `if __name__ == \"__main__\":` — workers are spawned and "
+                    "import the main module); finished jobs are kept, run again to resume "
+                    "(workers=1 runs in this process)"
+                ) from e
+            except Exception as e:  # the job could not be sent or returned
                 _record_failure(out, job, f"worker failed: {type(e).__name__}: {e}")
             _finished(out, all_jobs, bar)
 
