@@ -392,16 +392,49 @@ def _read_result(out: Path, job: Job) -> Optional[Dict[str, Any]]:
     return {c: data.get(c, "") for c in SUMMARY_COLUMNS}
 
 
-def _write_summary(out: Path, jobs: Sequence[Job]) -> List[Dict[str, Any]]:
-    rows = [r for r in (_read_result(out, j) for j in jobs) if r is not None]
+def _write_summary(out: Path, rows: Sequence[Mapping[str, Any]]) -> None:
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
     writer.writeheader()
-    writer.writerows(rows)
+    writer.writerows({c: r.get(c, "") for c in SUMMARY_COLUMNS} for r in rows)
     tmp = out / f"{SUMMARY}.{os.getpid()}.tmp"
     tmp.write_text(text.getvalue(), encoding="utf-8")
     os.replace(tmp, out / SUMMARY)
-    return rows
+
+
+class _Summary:
+    """The rows of the batch's jobs, in job order, kept in memory and
+    written to summary.csv at most every few seconds while jobs finish
+    (and at the end), so a long batch does not rewrite it per job."""
+
+    EVERY_S = 5.0
+
+    def __init__(self, out: Path, jobs: Sequence[Job], bar: Any) -> None:
+        self.out, self.jobs, self.bar = out, jobs, bar
+        self.rows: Dict[str, Dict[str, Any]] = {}
+        for job in jobs:
+            row = _read_result(out, job)
+            if row is not None:
+                self.rows[job.name] = row
+        self.written = 0.0
+
+    def finished(self, job: Job) -> None:
+        row = _read_result(self.out, job)
+        if row is not None:
+            self.rows[job.name] = row
+        if self.bar is not None:
+            self.bar.update(1)
+        if time.monotonic() - self.written >= self.EVERY_S:
+            self.write()
+
+    def ordered(self) -> List[Dict[str, Any]]:
+        return [self.rows[j.name] for j in self.jobs if j.name in self.rows]
+
+    def write(self) -> List[Dict[str, Any]]:
+        rows = self.ordered()
+        _write_summary(self.out, rows)
+        self.written = time.monotonic()
+        return rows
 
 
 def _failure_row(job: Job, error: str) -> Dict[str, Any]:
@@ -454,33 +487,28 @@ def run(
     out_dir = Path(out).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     _clean_temporaries(out_dir)
-    pending: List[Job] = []
-    for job in job_list:
-        done = _read_result(out_dir, job)
-        if done is None or (retry_failed and done["status"] == "failed"):
-            pending.append(job)
-    bar = _progress(len(job_list), len(job_list) - len(pending), progress)
+    summary = _Summary(out_dir, job_list, None)
+    pending = [
+        job
+        for job in job_list
+        if job.name not in summary.rows
+        or (retry_failed and summary.rows[job.name]["status"] == "failed")
+    ]
+    summary.bar = _progress(len(job_list), len(job_list) - len(pending), progress)
     try:
         if pending:
             if address is not None:
-                _run_dask(
-                    pending, out_dir, address, threads_per_job or 1, retry_failed, job_list, bar
-                )
+                _run_dask(pending, out_dir, address, threads_per_job or 1, retry_failed, summary)
             else:
                 cores = os.cpu_count() or 1
                 n = max(1, min(workers or cores, len(pending)))
                 threads = threads_per_job or max(1, cores // n)
-                _run_local(pending, out_dir, n, threads, retry_failed, job_list, bar)
+                _run_local(pending, out_dir, n, threads, retry_failed, summary)
     finally:
-        if bar is not None:
-            bar.close()
-    return _write_summary(out_dir, job_list)
-
-
-def _finished(out: Path, all_jobs: Sequence[Job], bar: Any) -> None:
-    _write_summary(out, all_jobs)
-    if bar is not None:
-        bar.update(1)
+        if summary.bar is not None:
+            summary.bar.close()
+        summary.write()
+    return summary.ordered()
 
 
 def _run_local(
@@ -489,13 +517,12 @@ def _run_local(
     workers: int,
     threads: int,
     retry: bool,
-    all_jobs: Sequence[Job],
-    bar: Any,
+    summary: _Summary,
 ) -> None:
     if workers == 1:
         for job in pending:
             run_job(job, str(out), threads, retry)
-            _finished(out, all_jobs, bar)
+            summary.finished(job)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -522,7 +549,7 @@ def _run_local(
                 ) from e
             except Exception as e:  # the job could not be sent or returned
                 _record_failure(out, job, f"worker failed: {type(e).__name__}: {e}")
-            _finished(out, all_jobs, bar)
+            summary.finished(job)
 
 
 def _run_dask(
@@ -531,8 +558,7 @@ def _run_dask(
     address: str,
     threads: int,
     retry: bool,
-    all_jobs: Sequence[Job],
-    bar: Any,
+    summary: _Summary,
 ) -> None:
     try:
         from distributed import Client, as_completed
@@ -559,7 +585,7 @@ def _run_dask(
                 future.result()
             except Exception as e:  # the task failed on every try (lost workers)
                 _record_failure(out, job, f"worker failed: {type(e).__name__}: {e}")
-            _finished(out, all_jobs, bar)
+            summary.finished(job)
 
 
 # ---------------------------------------------------------------------------
