@@ -387,3 +387,29 @@ def test_py_typed_is_installed() -> None:
 
 def test_assets() -> None:
     asset("bodies/makehuman_female_young_body_10k.obj")
+
+
+def test_ctrl_c_stops_a_run(tmp_path: Path) -> None:
+    script = tmp_path / "long.py"
+    script.write_text(
+        "import sys, muslin\n"
+        "s = muslin.Scene(dt=1/600)\n"
+        "s.add_piece('sq', rectangle=(0.2, 0.2), spacing=0.05, position=(0, 1, 0))\n"
+        "sim = s.simulation()\n"
+        "print('started', flush=True)\n"
+        "try:\n"
+        "    sim.run(steps=10**9)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('stopped', sim.steps, sim.report()['steps'], flush=True)\n"
+    )
+    import signal
+    import time
+
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, cwd=tmp_path)
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=30)
+    words = out.split()
+    assert words[0] == "stopped" and 0 < int(words[1]) < 10**9 and words[1] == words[2]

@@ -151,8 +151,18 @@ impl PySimulation {
         json_to_py(py, &self.report_value())
     }
 
-    /// Steps at most `max_steps`, until settled if asked, releasing the GIL;
-    /// every [`POLL`] reports progress and checks for Ctrl-C.
+    /// A scene small enough that the engine runs every loop of a step
+    /// inline: it steps on the calling thread.
+    fn inline(&self) -> bool {
+        let m = &self.sim.model;
+        m.particle_count().max(m.triangles.len()) < INLINE_ITEMS
+    }
+
+    /// Steps at most `max_steps`, until settled if asked, in chunks of
+    /// about [`POLL`] with the GIL released; between chunks, on the calling
+    /// thread (the main thread is the one that can see Ctrl-C), checks for
+    /// signals and reports progress. Chunks change nothing in the result:
+    /// the run's state is all in the simulation.
     fn advance(
         &mut self,
         py: Python<'_>,
@@ -160,41 +170,62 @@ impl PySimulation {
         until_settled: bool,
         progress: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let callback: Option<Py<PyAny>> = progress.map(|p| p.clone().unbind());
-        let start = self.sim.state.step;
+        let inline = self.inline();
+        let mut done = 0u64;
         let mut failure: Option<PyErr> = None;
-        let frames = &mut self.frames;
-        let sim = &mut self.sim;
-        py.allow_threads(|| {
-            let mut last = Instant::now();
-            sim.run_control(max_steps, until_settled, |s| {
-                if let Some((_, w)) = frames.as_mut() {
-                    w.after_step(s);
-                }
-                let done = s.state.step - start;
-                let end =
-                    done >= max_steps || s.blow_up.is_some() || (until_settled && s.is_settled());
-                if last.elapsed() < POLL && !end {
-                    return true;
-                }
-                last = Instant::now();
-                Python::with_gil(|py| {
-                    if let Err(e) = py.check_signals() {
-                        failure = Some(e);
-                        return false;
+        while done < max_steps {
+            let remaining = max_steps - done;
+            let frames = &mut self.frames;
+            let sim = &mut self.sim;
+            let stepped = py.allow_threads(|| {
+                let t0 = Instant::now();
+                let mut k = 0u64;
+                let mut after = |s: &Simulation| {
+                    if let Some((_, w)) = frames.as_mut() {
+                        w.after_step(s);
                     }
-                    if let Some(cb) = &callback {
-                        let ke = s.last_step().kinetic_energy / s.model.total_mass();
-                        if let Err(e) = cb.call1(py, (done, s.state.time, ke)) {
-                            failure = Some(e);
-                            return false;
+                };
+                if inline {
+                    loop {
+                        sim.step();
+                        after(sim);
+                        k += 1;
+                        if t0.elapsed() >= POLL
+                            || k >= remaining
+                            || sim.blow_up.is_some()
+                            || (until_settled && sim.is_settled())
+                        {
+                            break;
                         }
                     }
-                    true
-                })
+                } else {
+                    sim.run_control(remaining, until_settled, |s| {
+                        after(s);
+                        k += 1;
+                        t0.elapsed() < POLL
+                    });
+                }
+                k
             });
-        });
-        self.check_buffers();
+            done += stepped;
+            self.check_buffers();
+            if let Err(e) = py.check_signals() {
+                failure = Some(e);
+                break;
+            }
+            if let Some(cb) = progress {
+                let s = &self.sim;
+                let ke = s.last_step().kinetic_energy / s.model.total_mass();
+                if let Err(e) = cb.call1((done, s.state.time, ke)) {
+                    failure = Some(e);
+                    break;
+                }
+            }
+            let end = self.sim.blow_up.is_some() || (until_settled && self.sim.is_settled());
+            if stepped == 0 || end {
+                break;
+            }
+        }
         if let Some(e) = failure {
             return Err(e);
         }
@@ -220,11 +251,7 @@ impl PySimulation {
         if self.sim.blow_up.is_some() {
             return Err(self.blow_up_error(py)?);
         }
-        let m = &self.sim.model;
-        if n == 1
-            && self.frames.is_none()
-            && m.particle_count().max(m.triangles.len()) < INLINE_ITEMS
-        {
+        if n == 1 && self.frames.is_none() && self.inline() {
             // The fast path: one step on this thread, the GIL held (the
             // engine runs loops this small inline, no pool hand-over).
             self.sim.step();
