@@ -875,14 +875,13 @@ fn find_pairs(
                             vertex_face(vb[k], ta, &mut out);
                         }
                     }
-                    for i in 0..3 {
+                    for (i, &e) in ea.iter().enumerate() {
                         if own_a & (8 << i) == 0 {
                             continue;
                         }
-                        for j in 0..3 {
+                        for (j, &f) in eb.iter().enumerate() {
                             if own_b & (8 << j) != 0 {
-                                let (e, f) = (ea[i].min(eb[j]), ea[i].max(eb[j]));
-                                edge_edge(e, f, &mut out);
+                                edge_edge(e.min(f), e.max(f), &mut out);
                             }
                         }
                     }
