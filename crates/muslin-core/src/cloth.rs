@@ -1,8 +1,9 @@
 //! Cloth against cloth (self-collision), within a piece and across pieces.
 //!
-//! Two stages per step around the object collision stages ([`crate::solver`]):
-//! 1. [`push`], after the integration proposed end positions `x1` for the
-//!    step that started at `x0` (which is free of cloth intersections):
+//! Two stages per step after the object collision stages ([`crate::solver`]):
+//! 1. [`push`], on the end positions `x1` the integration and the object
+//!    stages proposed for the step that started at `x0` (which is free of
+//!    cloth intersections):
 //!    - **broad phase**: a spatial hash of the triangles' swept boxes
 //!      (`x0 ∪ x1`, grown by the thickness and a margin), rebuilt every
 //!      step; triangle pairs whose boxes overlap give the vertex–triangle
@@ -14,11 +15,13 @@
 //!      the triangle) is pushed apart along the triangle normal (edge–edge:
 //!      the edges' common normal) to the thickness, mass-weighted, Gauss–
 //!      Seidel in the pairs' fixed order; a particle resting on an object
-//!      at the step's start does not move (the layer above does). Then
-//!      Coulomb friction between the layers on the pair's relative slip.
-//!      A pushed particle loses its velocity against the push and gains
-//!      none (inelastic: no energy added).
-//! 2. [`fail_safe`], after the object stages: every pair's trajectory
+//!      at the step's start does not move (the layer above does: one that
+//!      fell through it onto the body goes back on top). Then Coulomb
+//!      friction between the layers on the pair's relative slip. A pushed
+//!      particle is checked against the objects again, and loses its
+//!      velocity against the push and gains none (inelastic: no energy
+//!      added).
+//! 2. [`fail_safe`]: every pair's trajectory
 //!    `x0 → x` is tested for an actual crossing (the times its four points
 //!    are coplanar, a cubic, then the distance at those times). Each
 //!    particle of a crossing pair stays where the step started (`x = x0`,
@@ -361,9 +364,9 @@ pub struct ClothScratch {
 }
 
 impl ClothScratch {
-    /// Per particle, whether the last [`fail_safe`] held it at its start.
-    pub fn held(&self) -> &[bool] {
-        &self.held
+    /// Per particle, whether the last [`push`] or [`fail_safe`] moved it.
+    pub fn moved<'a>(&'a self, x: &'a [DVec3]) -> impl Iterator<Item = bool> + 'a {
+        self.before.iter().zip(x).map(|(b, x)| b != x)
     }
 }
 
@@ -545,6 +548,7 @@ pub fn push(
     v: &mut [DVec3],
     resting: &[bool],
     scratch: &mut ClothScratch,
+    recheck: impl Fn(usize, DVec3) -> DVec3 + Sync,
 ) -> ClothStepReport {
     let h = cloth.thickness;
     let mut report = ClothStepReport::default();
@@ -637,6 +641,17 @@ pub fn push(
         }
     }
 
+    // A push must not put a particle into an object.
+    x.par_iter_mut()
+        .zip(scratch.before.par_iter())
+        .enumerate()
+        .with_min_len(4096)
+        .for_each(|(i, (x, before))| {
+            if *x != *before {
+                *x = recheck(i, *x);
+            }
+        });
+
     // Velocities: a pushed particle loses its speed against the push and
     // gains none along it (inelastic; a deep push is a position fix, not a
     // launch).
@@ -658,7 +673,7 @@ pub fn push(
     report
 }
 
-/// Stage 4, after the object collision stages: holds every particle of a
+/// After [`push`]: holds every particle of a
 /// pair whose trajectory `x0 → x` crosses at its start, until none does.
 pub fn fail_safe(
     model: &Model,

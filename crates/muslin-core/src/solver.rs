@@ -170,46 +170,50 @@ pub fn step(
         report.finite = false;
         return report;
     }
-    // Cloth against cloth: pairs pushed apart before the object stages
-    // (a layer that fell through the one resting on the body goes back on
-    // top of it, not onto the body), the crossing fail-safe after them.
-    let mut cloth_report = None;
+    collide(model, state, scratch, dt, &mut report, t2);
+    // Cloth against cloth, on the positions the object stages left: pairs
+    // pushed apart (a particle resting on the body at the step's start
+    // stays, so a layer that fell through it onto the body goes back on
+    // top), then the crossing fail-safe.
     if let Some(cloth) = &model.self_collision {
         let t = Instant::now();
-        cloth_report = Some(cloth::push(
+        let thickness = model.fabric.thickness;
+        let (x0, contacts) = (&state.positions_prev, &state.contacts);
+        let mut r = cloth::push(
             model,
             cloth,
-            &state.positions_prev,
+            x0,
             &mut state.positions,
             &mut state.velocities,
             &scratch.resting,
             &mut scratch.cloth,
-        ));
-        report.stages[4] += t.elapsed().as_secs_f64();
-    }
-    let t2 = Instant::now();
-    collide(model, state, scratch, dt, &mut report, t2);
-    if let (Some(cloth), Some(mut r)) = (&model.self_collision, cloth_report) {
-        let t = Instant::now();
+            |i, x| match detect_all(model, x0[i], x, thickness, contacts[i]).0 {
+                Some(hit) => corrected_position(model, &hit, x),
+                None => x,
+            },
+        );
         cloth::fail_safe(
             model,
             cloth,
-            &state.positions_prev,
+            x0,
             &mut state.positions,
             &mut state.velocities,
             &mut scratch.cloth,
             &mut r,
         );
-        // Held particles are back at their start: the distance cache no
-        // longer holds for them.
-        for (safe, &held) in scratch.safe.iter_mut().zip(scratch.cloth.held()) {
-            if held {
+        // Moved particles: the distance cache no longer holds for them.
+        for (safe, moved) in scratch
+            .safe
+            .iter_mut()
+            .zip(scratch.cloth.moved(&state.positions))
+        {
+            if moved {
                 *safe = 0.0;
             }
         }
         report.cloth_contacts = r.contacts;
         report.cloth_held = r.held;
-        report.stages[4] += t.elapsed().as_secs_f64();
+        report.stages[4] = t.elapsed().as_secs_f64();
     }
     finish(model, state, &mut report, dt);
     report

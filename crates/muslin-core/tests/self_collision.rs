@@ -123,7 +123,7 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
 }
 
 #[test]
-#[ignore = "fails: 1.7 m/s spikes at rest (particles held by the crossing fail-safe, then released); see the issue note"]
+#[ignore = "fails: 0.74 m/s spikes in the flaps hanging down the box's sides (two layers sliding on each other; the crossing fail-safe holds particles); see the issue note"]
 fn two_stacked_cloths_on_a_box_rest_without_jitter() {
     let size = 0.5;
     let corner = |y| DVec3::new(-0.5 * size, y, 0.5 * size);
@@ -142,10 +142,24 @@ fn two_stacked_cloths_on_a_box_rest_without_jitter() {
     let mut sim = simulate(pieces, bx, true, dt, 2.0);
     // At rest: another second, no particle faster than 1 mm/s.
     let mut fastest: f64 = 0.0;
+    let mut where_ = (0, DVec3::ZERO, 0);
     sim.run((1.0 / dt) as u64, |s| {
-        fastest = fastest.max(s.last_step().max_speed)
+        if s.last_step().max_speed > fastest {
+            fastest = s.last_step().max_speed;
+            let (i, _) = s
+                .state
+                .velocities
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.length().total_cmp(&b.1.length()))
+                .unwrap();
+            where_ = (i, s.state.positions[i], s.state.step);
+        }
     });
-    assert!(fastest < 1e-3, "the stack jitters: {fastest} m/s");
+    assert!(
+        fastest < 1e-3,
+        "the stack jitters: {fastest} m/s (particle, position, step: {where_:?})"
+    );
     assert_eq!(sim.self_intersections(), 0);
 }
 
