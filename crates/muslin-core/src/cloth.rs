@@ -542,7 +542,6 @@ fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4]
 /// end position and returns the corrected one.
 pub fn push(
     model: &Model,
-    cloth: &ClothCollision,
     x0: &[DVec3],
     x: &mut [DVec3],
     v: &mut [DVec3],
@@ -550,6 +549,9 @@ pub fn push(
     scratch: &mut ClothScratch,
     recheck: impl Fn(usize, DVec3) -> DVec3 + Sync,
 ) -> ClothStepReport {
+    let Some(cloth) = &model.self_collision else {
+        return ClothStepReport::default();
+    };
     let h = cloth.thickness;
     let mut report = ClothStepReport::default();
     find_pairs(model, cloth, x0, x, margin(cloth), scratch);

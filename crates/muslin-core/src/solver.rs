@@ -181,7 +181,6 @@ pub fn step(
         let (x0, contacts) = (&state.positions_prev, &state.contacts);
         let mut r = cloth::push(
             model,
-            cloth,
             x0,
             &mut state.positions,
             &mut state.velocities,
