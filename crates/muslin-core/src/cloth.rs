@@ -34,6 +34,7 @@
 //! [`untangle`] removes initial intersections between pieces of different
 //! layers; [`count_self_intersections`] is the exact end-of-run count.
 
+use crate::collision::query::closest_segment_segment;
 use crate::mesh::Aabb;
 use crate::model::Model;
 use glam::DVec3;
@@ -449,40 +450,6 @@ fn projection_over(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<[f64; 3]> {
     let [u, v, w] = [u, v, w].map(|x| x.max(0.0));
     let sum = u + v + w;
     Some([u / sum, v / sum, w / sum])
-}
-
-/// Parameters `(s, t)` of the closest points `p0 + s(p1 − p0)`,
-/// `q0 + t(q1 − q0)` of two segments (Ericson 5.1.9).
-fn closest_segment_segment(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> (f64, f64) {
-    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
-    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
-    const EPS: f64 = 1e-30;
-    if a <= EPS && e <= EPS {
-        return (0.0, 0.0);
-    }
-    if a <= EPS {
-        return (0.0, (f / e).clamp(0.0, 1.0));
-    }
-    let c = d1.dot(r);
-    if e <= EPS {
-        return ((-c / a).clamp(0.0, 1.0), 0.0);
-    }
-    let b = d1.dot(d2);
-    let denom = a * e - b * b;
-    let mut s = if denom > EPS {
-        ((b * f - c * e) / denom).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let mut t = (b * s + f) / e;
-    if t < 0.0 {
-        t = 0.0;
-        s = (-c / a).clamp(0.0, 1.0);
-    } else if t > 1.0 {
-        t = 1.0;
-        s = ((b - c) / a).clamp(0.0, 1.0);
-    }
-    (s, t)
 }
 
 /// The weights of the pair's four particles in its contact: the first

@@ -228,3 +228,50 @@ fn intersection_test_is_exact_on_touching_and_crossing_triangles() {
     let beside = crossing.map(|p| p + DVec3::new(10.0, 0.0, 0.0));
     assert!(!triangles_intersect(t, beside));
 }
+
+#[test]
+fn layer_order_untangles_interpenetrating_pieces_at_the_start() {
+    // A tilted sheet passes through a flat one; the tilted one is the outer
+    // layer: it ends wholly above the flat one, at the thickness or more.
+    let mut tilted = Piece::new("outer", Contour::rectangle(0.4, 0.4), 0.02);
+    tilted.placement = Placement {
+        position: DVec3::new(-0.2, 0.28, 0.2),
+        rotation: DQuat::from_rotation_z(0.1)
+            * DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
+    };
+    tilted.layer = 1;
+    let mut builder =
+        ModelBuilder::new(cotton()).object("floor", shapes::plane(2.0, 2.0, DVec3::ZERO, DVec3::Y));
+    builder.pieces = vec![
+        flat("inner", 0.5, 0.5, 0.02, DVec3::new(-0.25, 0.3, 0.25)),
+        tilted,
+    ];
+    builder.self_collision = Some(SelfCollision::default());
+    let model = builder.build().unwrap();
+    let u = model.untangle;
+    assert!(
+        u.intersections_before > 10,
+        "the pieces must start tangled: {u:?}"
+    );
+    assert_eq!(u.intersections_after, 0, "{u:?}");
+    assert_eq!(
+        muslin_core::cloth::count_self_intersections(&model, &model.initial_positions),
+        0
+    );
+    let x = &model.initial_positions;
+    let (inner, outer) = (
+        model.pieces[0].particles.clone(),
+        model.pieces[1].particles.clone(),
+    );
+    let floor_y = inner.map(|i| x[i].y).fold(f64::NEG_INFINITY, f64::max);
+    for i in outer {
+        let p = x[i];
+        if p.x.abs() < 0.2 && p.z.abs() < 0.2 {
+            assert!(
+                p.y >= floor_y + 0.99 * model.fabric.thickness,
+                "outer particle {i} at {} m, inner sheet at {floor_y} m",
+                p.y
+            );
+        }
+    }
+}
