@@ -70,8 +70,9 @@ fn square_falling_on_a_sphere_folds_without_intersecting_itself() {
     assert!(sc.contacts_max_step > 100, "folds touch: {sc:?}");
 }
 
-#[test]
-fn two_stacked_cloths_on_a_box_keep_their_order() {
+/// Two 0.5 m squares 2 cm apart (the top one offset by less than a
+/// spacing) dropped on a 0.3 m box, 2 s at 1/100 s.
+fn stack_on_box() -> Simulation {
     let size = 0.5;
     let corner = |y| DVec3::new(-0.5 * size, y, 0.5 * size);
     let pieces = vec![
@@ -84,9 +85,13 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
             corner(0.33) + DVec3::new(0.007, 0.0, 0.011),
         ),
     ];
-    let bx = || shapes::box_mesh(DVec3::splat(0.3), DVec3::new(0.0, 0.15, 0.0));
-    let dt = 1.0 / 100.0;
-    let sim = simulate(pieces, bx(), true, dt, 2.0);
+    let bx = shapes::box_mesh(DVec3::splat(0.3), DVec3::new(0.0, 0.15, 0.0));
+    simulate(pieces, bx, true, 1.0 / 100.0, 2.0)
+}
+
+#[test]
+fn two_stacked_cloths_on_a_box_keep_their_order() {
+    let sim = stack_on_box();
     let r = sim.report();
     assert_eq!(r.self_intersections, 0);
     assert_eq!(r.penetrations, 0);
@@ -125,21 +130,8 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
 #[test]
 #[ignore = "fails: 0.74 m/s spikes in the flaps hanging down the box's sides (two layers sliding on each other; the crossing fail-safe holds particles); see the issue note"]
 fn two_stacked_cloths_on_a_box_rest_without_jitter() {
-    let size = 0.5;
-    let corner = |y| DVec3::new(-0.5 * size, y, 0.5 * size);
-    let pieces = vec![
-        flat("bottom", size, size, 0.02, corner(0.31)),
-        flat(
-            "top",
-            size,
-            size,
-            0.02,
-            corner(0.33) + DVec3::new(0.007, 0.0, 0.011),
-        ),
-    ];
-    let bx = shapes::box_mesh(DVec3::splat(0.3), DVec3::new(0.0, 0.15, 0.0));
-    let dt = 1.0 / 100.0;
-    let mut sim = simulate(pieces, bx, true, dt, 2.0);
+    let mut sim = stack_on_box();
+    let dt = sim.dt;
     // At rest: another second, no particle faster than 1 mm/s.
     let mut fastest: f64 = 0.0;
     let mut where_ = (0, DVec3::ZERO, 0);

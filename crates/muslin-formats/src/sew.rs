@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use muslin_core::assembly::assemble;
+use muslin_core::assembly::{assemble, Assembly};
 use muslin_core::implicit::ImplicitSettings;
 use muslin_core::pattern::Pattern;
 use muslin_core::solver::Integrator;
@@ -56,17 +56,15 @@ pub fn sewing_fabric() -> Fabric {
         .fabric
 }
 
-/// The pattern on `body` (named `body_name`), as a scene ready to run.
-pub fn sew_scene(
+/// The pattern's pieces and seams at `spacing` [m]; an error naming the
+/// panels when some have no placement (they need a scene file).
+pub fn placed_assembly(
     pattern: &Pattern,
     pattern_path: &Path,
-    body_name: &str,
-    body: TriMesh,
-    import: Option<ImportReport>,
-    options: &SewOptions,
-) -> Result<BuiltScene, FormatError> {
-    let assembly = assemble(pattern, options.spacing)
-        .map_err(|e| FormatError::whole(pattern_path, e.to_string()))?;
+    spacing: f64,
+) -> Result<Assembly, FormatError> {
+    let assembly =
+        assemble(pattern, spacing).map_err(|e| FormatError::whole(pattern_path, e.to_string()))?;
     if !assembly.unplaced.is_empty() {
         let names: Vec<&str> = assembly
             .unplaced
@@ -81,6 +79,19 @@ pub fn sew_scene(
             ),
         ));
     }
+    Ok(assembly)
+}
+
+/// The pattern on `body` (named `body_name`), as a scene ready to run.
+pub fn sew_scene(
+    pattern: &Pattern,
+    pattern_path: &Path,
+    body_name: &str,
+    body: TriMesh,
+    import: Option<ImportReport>,
+    options: &SewOptions,
+) -> Result<BuiltScene, FormatError> {
+    let assembly = placed_assembly(pattern, pattern_path, options.spacing)?;
     let mut builder = ModelBuilder::new(options.fabric.clone()).object(body_name, body);
     builder.pieces = assembly.pieces;
     builder.seams = assembly.seams;

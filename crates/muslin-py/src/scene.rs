@@ -7,7 +7,6 @@ use crate::errors;
 use crate::fabric::PyFabric;
 use crate::simulation::PySimulation;
 use glam::{DQuat, DVec2, DVec3};
-use muslin_core::assembly::assemble;
 use muslin_core::implicit::ImplicitSettings;
 use muslin_core::piece::sample_ring;
 use muslin_core::seam::{OutlinePoint, SeamSpec};
@@ -15,7 +14,7 @@ use muslin_core::solver::Integrator;
 use muslin_core::{Contour, ModelBuilder, Piece, Pins, Placement, SettleCriterion, TriMesh};
 use muslin_formats::scene::{DEFAULT_IMPLICIT_DT, DEFAULT_MAX_STEPS};
 use muslin_formats::scenes::{self, BuiltScene, StepPlan};
-use muslin_formats::sew::{sew_scene, SewOptions};
+use muslin_formats::sew::{placed_assembly, sew_scene, SewOptions};
 use muslin_formats::{read_pattern, read_solid, ImportOptions, LengthUnit, UpAxis};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -465,22 +464,7 @@ impl PyScene {
             )));
         }
         let pattern = read_pattern(&path).map_err(errors::input)?;
-        let assembly = assemble(&pattern, spacing)
-            .map_err(|e| errors::input(muslin_formats::FormatError::whole(&path, e.to_string())))?;
-        if !assembly.unplaced.is_empty() {
-            let names: Vec<&str> = assembly
-                .unplaced
-                .iter()
-                .map(|&p| pattern.panels[p].name.as_str())
-                .collect();
-            return Err(errors::input(muslin_formats::FormatError::whole(
-                &path,
-                format!(
-                    "panels without a placement: {} (give each a position in a scene file)",
-                    names.join(", ")
-                ),
-            )));
-        }
+        let assembly = placed_assembly(&pattern, &path, spacing).map_err(errors::input)?;
         let builder = &mut self.scene.builder;
         let offset = builder.pieces.len();
         for piece in &assembly.pieces {
