@@ -6,7 +6,9 @@
 pub mod assembly;
 pub mod cloth;
 pub mod collision;
+pub mod draft;
 pub mod fabric;
+pub mod fit;
 pub mod forces;
 pub mod implicit;
 pub mod library;

@@ -580,6 +580,7 @@ impl Simulation {
                     held_particles: self.cloth.held,
                     untangle: self.model.untangle,
                 }),
+            fit: crate::fit::fit_report(&self.model, &self.state),
         }
     }
 
@@ -667,6 +668,9 @@ pub struct RunReport {
     pub self_intersections: usize,
     /// Cloth against cloth; absent when switched off.
     pub self_collision: Option<SelfCollisionReport>,
+    /// Strain per face and contact with the objects, per piece and per face
+    /// ([`crate::fit`]).
+    pub fit: crate::fit::FitReport,
 }
 
 /// Cloth against cloth over a run (report.json `self_collision`).

@@ -4,15 +4,17 @@
 //! Scenes that need third-party data read it from `../shared/assets/` (see
 //! [`asset_path`]); the demo needs no file at all.
 
+use crate::sew::{sew_scene, SewOptions};
 use crate::solid::{read_solid, ImportOptions, ImportReport, LengthUnit, UpAxis};
 use crate::FormatError;
+use muslin_core::draft::{self, DressOptions};
 use muslin_core::shapes::{self, DressFormMeasurements};
 use muslin_core::solver::Integrator;
 use muslin_core::{
     Contour, DVec3, Fabric, Friction, GridSpec, Model, ModelBuilder, Piece, Placement,
     SelfCollision, SettleCriterion, Simulation, TriMesh,
 };
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// How long a scene runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,35 +128,37 @@ pub fn drop_over(mesh: &TriMesh, size: f64, particles: usize, clearance: f64) ->
     square("cloth", size, spacing, center)
 }
 
-/// `muslin demo`: a 1 m square of fabric dropped over the built-in dress
-/// form (EU 38, 4 800 faces). No files needed. The fabric is firmer and more
-/// damped than [`scene_fabric`] so the drape rests on the shoulders and bust
-/// (at 10 N/m a 1.4 m square hung from the neck stub at 77 % strain and
-/// swung below the form for seconds).
+/// `muslin demo`: a sleeveless dress (bodice and skirt joined at the waist,
+/// [`muslin_core::draft`]) sewn onto the built-in dress form (EU 38, 4 800
+/// faces) with the defaults of `muslin sew` at 2 cm spacing: the implicit
+/// solver at 1/60 s, self-collision on, until settled (at most 10 s
+/// simulated). No files needed. A frame every 3rd step (20 per simulated
+/// second) for the viewer.
 pub fn demo() -> BuiltScene {
-    let form = shapes::dress_form(&DressFormMeasurements::default(), 4800);
-    let piece = drop_over(&form, 1.0, 2601, 0.05);
-    let fabric = Fabric {
-        stretch_warp: 25.0,
-        stretch_weft: 25.0,
-        shear: 6.0,
-        damping: 1.0,
-        ..scene_fabric()
+    let measurements = DressFormMeasurements::default();
+    let form = shapes::dress_form(&measurements, 4800);
+    let pattern = draft::bodice_and_skirt(&measurements, &form, &DressOptions::default());
+    let options = SewOptions {
+        spacing: DEMO_SPACING,
+        ..SewOptions::default()
     };
-    let builder = ModelBuilder::new(fabric)
-        .piece(piece)
-        .object("dress_form", form);
-    BuiltScene {
-        name: "demo".into(),
-        dt: stable_dt(&builder),
-        builder,
-        plan: StepPlan::UntilSettled { max_steps: 3500 },
-        settle: SettleCriterion::default(),
-        frames_every: 25,
-        imports: Vec::new(),
-        integrator: Integrator::Leapfrog,
-    }
+    let mut scene = sew_scene(
+        &pattern,
+        Path::new("built-in bodice_and_skirt"),
+        "dress_form",
+        form,
+        None,
+        &options,
+    )
+    .expect("the built-in dress has a placement for every panel");
+    scene.name = "demo".into();
+    scene.frames_every = 3;
+
+    scene
 }
+
+/// Particle spacing of the demo's dress [m].
+pub const DEMO_SPACING: f64 = 0.02;
 
 /// The peers' scene (issue "engine", benchmark): a 2 m square of 70 × 70
 /// particles, flat, 0.1 m above the 4 800-triangle UV sphere of radius 0.5 m,

@@ -1,6 +1,7 @@
 //! The built-in scenes, run as tests: each checks the physical invariants
 //! the engine promises on real third-party objects (../shared/assets).
 
+use muslin_core::shapes::DressFormMeasurements;
 use muslin_core::{GridSpec, Simulation};
 use muslin_formats::scenes::{self, BuiltScene, StepPlan};
 use muslin_formats::LengthUnit;
@@ -110,19 +111,58 @@ fn cloth_on_the_mean_body_stays_outside_it() {
 }
 
 #[test]
-fn demo_scene_runs_without_files_and_keeps_the_cloth_outside_the_form() {
+fn demo_sews_the_dress_onto_the_form_and_it_hangs_from_the_shoulders() {
     let scene = scenes::demo();
-    let sim = run_checking_tunnelling(scene, Some(800));
-    assert_eq!(sim.penetrations(), 0);
-    let top = sim.model.objects[0].bounds.max.y;
-    let highest = sim
+    let StepPlan::UntilSettled { max_steps } = scene.plan else {
+        panic!("the demo runs until settled")
+    };
+    let mut sim = scene.simulation(scene.builder.build().unwrap());
+    assert!(sim.run_until_settled(max_steps, |_| {}), "not settled");
+    let r = sim.report();
+    assert!(r.blow_up.is_none());
+    assert_eq!(r.penetrations, 0);
+    assert_eq!(r.self_intersections, 0);
+    assert_eq!(r.seams.len(), 10);
+    for seam in &r.seams {
+        assert!(
+            seam.closed && seam.gap_m <= 0.003,
+            "{}: gap {} m",
+            seam.name,
+            seam.gap_m
+        );
+    }
+    // Where it hangs: the shoulders carry it (its top between the shoulder
+    // points and the top of the neck stub), the waist seam is at the form's
+    // waist, the skirt hangs below the form.
+    let l = DressFormMeasurements::default().landmarks();
+    let y = |i: u32| sim.state.positions[i as usize].y;
+    let top = sim
         .state
         .positions
         .iter()
         .map(|p| p.y)
-        .fold(f64::NEG_INFINITY, f64::max);
+        .fold(f64::MIN, f64::max);
+    assert!(top > l.shoulder_y && top < l.neck_top_y, "top at {top} m");
+    let seams = &sim.model.seams;
+    let waist = seams.names.iter().position(|n| n == "front_waist").unwrap();
+    let pairs = &seams.pairs[seams.starts[waist] as usize..seams.starts[waist + 1] as usize];
+    let mean = pairs.iter().map(|p| y(p[0])).sum::<f64>() / pairs.len() as f64;
     assert!(
-        highest < top + 0.02,
-        "the cloth should rest on the shoulders, top at {highest}"
+        (mean - l.waist_y).abs() < 0.03,
+        "waist seam at {mean} m, the form's waist at {} m",
+        l.waist_y
     );
+    assert!(r.lowest_y_m < l.base_y, "hem at {} m", r.lowest_y_m);
+    // The fit report: the bodice touches the form, nothing is stretched
+    // like a rubber sheet.
+    assert_eq!(r.fit.pieces.len(), 4);
+    for piece in &r.fit.pieces {
+        assert!(piece.p95_strain < 0.10, "{}: {:?}", piece.name, piece);
+    }
+    assert!(
+        r.fit.pieces[0].contact_fraction > 0.1,
+        "{:?}",
+        r.fit.pieces[0]
+    );
+    assert_eq!(r.fit.face_strain.len(), r.triangles);
 }

@@ -1,5 +1,5 @@
 //! `muslin demo [--out DIR]`: the built-in demo scene (`scenes::demo()`, a
-//! square of fabric dropped over the dress form), no files needed.
+//! bodice and skirt sewn onto the dress form), no files needed.
 
 use super::{check_blow_up, say, shown, simulate, Common};
 use crate::error::CliError;
@@ -34,14 +34,24 @@ pub fn run(args: &DemoArgs, quiet: bool) -> Result<(), CliError> {
     } else {
         String::new()
     };
+    let closed = r.seams.iter().filter(|s| s.closed).count();
+    let strain = r
+        .fit
+        .pieces
+        .iter()
+        .map(|p| format!("{} {:.1} %", p.name, p.p95_strain * 100.0))
+        .collect::<Vec<_>>()
+        .join(", ");
     say(
         quiet,
         &format!(
-            "Demo: a square of fabric of {} particles ({} triangles) dropped onto the built-in \
-             dress form ({} faces). It ran {} steps of {:.2} ms ({:.2} s simulated) in {:.1} s of \
-             wall time on {} threads and {}; {} particles ended inside the form, largest edge \
-             strain {:.1} %. The draped cloth is in {} and {}, the form in {}, the numbers in \
+            "Demo: a sleeveless dress (bodice and skirt, {} pieces, {} particles, {} triangles) \
+             sewn onto the built-in dress form ({} faces). It ran {} steps of {:.2} ms ({:.2} s \
+             simulated) in {:.1} s of wall time on {} threads and {}; {closed} of {} seams \
+             closed, {} particles ended inside the form, strain (95th percentile) {strain}. \
+             The garment is in {} and {}, the form in {}, the numbers in {}, the viewer in \
              {}{frames_note}.",
+            r.fit.pieces.len(),
             r.particles,
             r.triangles,
             r.faces,
@@ -55,12 +65,13 @@ pub fn run(args: &DemoArgs, quiet: bool) -> Result<(), CliError> {
                 (None, true) => "settled".to_string(),
                 (None, false) => "had not settled when it reached its step cap".to_string(),
             },
+            r.seams.len(),
             r.penetrations,
-            r.max_strain * 100.0,
             shown(&outcome.out, "cloth.obj"),
             shown(&outcome.out, "cloth.ply"),
             shown(&outcome.out, "object.obj"),
             shown(&outcome.out, "report.json"),
+            shown(&outcome.out, "index.html"),
         ),
     );
     check_blow_up(&outcome)

@@ -75,13 +75,9 @@ impl RunView {
                 [r(a, b), r(b, c), r(c, a)]
             })
             .collect();
-        // Pressure = normal force / the fabric area the particle stands for.
-        let contact_pressure = sim
-            .state
-            .contact_forces
-            .iter()
-            .zip(&model.particle_area)
-            .map(|(&f, &area)| if area > 0.0 { (f / area) as f32 } else { 0.0 })
+        let contact_pressure = muslin_core::fit::particle_pressure(model, &sim.state)
+            .into_iter()
+            .map(|p| p as f32)
             .collect();
         let mut view = RunView {
             cloth: sim.state.positions.iter().map(v3).collect(),

@@ -33,6 +33,10 @@ impl ViewSide {
     }
 }
 
+/// How much nearer the eye the cloth is drawn than it is [m]
+/// ([`Mesh::toward_eye`]).
+const CLOTH_OFFSET_M: f32 = 0.004;
+
 /// Size of one view in the preview [px].
 pub const PREVIEW_SIZE: (usize, usize) = (400, 600);
 
@@ -130,6 +134,7 @@ pub fn render(
                 positions: &view.object_positions,
                 triangles: &view.object_triangles,
                 face_colors: &body_colors,
+                toward_eye: 0.0,
             },
         );
         canvas.draw(
@@ -138,6 +143,7 @@ pub fn render(
                 positions: &view.cloth,
                 triangles: &view.triangles,
                 face_colors: &cloth_colors,
+                toward_eye: CLOTH_OFFSET_M,
             },
         );
         picture.blit(&canvas, i * size.0);

@@ -45,6 +45,11 @@ pub struct Mesh<'a> {
     pub positions: &'a [Vec3],
     pub triangles: &'a [[u32; 3]],
     pub face_colors: &'a [[f32; 3]],
+    /// Drawn as if this much nearer the eye [m] (a polygon offset): cloth
+    /// lies a thickness off the body, and its flat triangles cut the
+    /// chords of a curved body by about as much, so without it the body
+    /// shows through in specks.
+    pub toward_eye: f32,
 }
 
 impl Canvas {
@@ -69,7 +74,8 @@ impl Canvas {
         let screen: Vec<Option<Vec3>> = mesh
             .positions
             .iter()
-            .map(|p| {
+            .map(|&p| {
+                let p = p + (camera.eye - p).normalize_or_zero() * mesh.toward_eye;
                 let c = clip * p.extend(1.0);
                 (c.w > 1e-6).then(|| {
                     let ndc = c.xyz() / c.w;
@@ -179,6 +185,7 @@ mod tests {
                 positions: &positions,
                 triangles: &triangles,
                 face_colors: &colors,
+                toward_eye: 0.0,
             },
         );
         let centre = 3 * (16 * 32 + 16);
@@ -186,6 +193,43 @@ mod tests {
         assert!(
             px[2] > 150 && px[0] < 50,
             "the nearer (blue) face should cover the centre: {px:?}"
+        );
+    }
+
+    #[test]
+    fn an_offset_face_wins_over_one_just_in_front_of_it() {
+        let (near, far) = (
+            [
+                Vec3::new(-1.0, -1.0, 0.01),
+                Vec3::new(1.0, -1.0, 0.01),
+                Vec3::new(0.0, 1.0, 0.01),
+            ],
+            [
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
+        );
+        let camera = Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), Vec3::Z);
+        let mut canvas = Canvas::new(32, 32);
+        for (positions, color, toward_eye) in
+            [(&near, [1.0, 0.0, 0.0], 0.0), (&far, [0.0, 0.0, 1.0], 0.02)]
+        {
+            canvas.draw(
+                &camera,
+                &Mesh {
+                    positions,
+                    triangles: &[[0, 1, 2]],
+                    face_colors: &[color],
+                    toward_eye,
+                },
+            );
+        }
+        let centre = 3 * (16 * 32 + 16);
+        assert!(
+            canvas.rgb[centre + 2] > 150,
+            "{:?}",
+            &canvas.rgb[centre..centre + 3]
         );
     }
 }

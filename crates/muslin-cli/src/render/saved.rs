@@ -32,6 +32,7 @@ pub fn read_obj(path: &Path) -> Result<ObjMesh, CliError> {
         triangles: Vec::new(),
         groups: Vec::new(),
     };
+    let mut in_group = false;
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         match words.next() {
@@ -47,12 +48,18 @@ pub fn read_obj(path: &Path) -> Result<ObjMesh, CliError> {
                 mesh.positions.push(Vec3::new(c[0], c[1], c[2]));
             }
             Some("g") => {
-                let start = mesh.triangles.len();
-                mesh.groups.push(Span {
-                    name: words.collect::<Vec<_>>().join(" "),
-                    particles: 0..0,
-                    triangles: start..start,
-                });
+                // A bare `g` is the default group: faces after it belong to
+                // no piece (muslin's writer ends each piece with one).
+                let name = words.collect::<Vec<_>>().join(" ");
+                in_group = !name.is_empty();
+                if in_group {
+                    let start = mesh.triangles.len();
+                    mesh.groups.push(Span {
+                        name,
+                        particles: 0..0,
+                        triangles: start..start,
+                    });
+                }
             }
             Some("f") => {
                 let v: Vec<u32> = words
@@ -69,7 +76,7 @@ pub fn read_obj(path: &Path) -> Result<ObjMesh, CliError> {
                     ));
                 }
                 mesh.triangles.push([v[0] - 1, v[1] - 1, v[2] - 1]);
-                if let Some(group) = mesh.groups.last_mut() {
+                if let Some(group) = mesh.groups.last_mut().filter(|_| in_group) {
                     group.triangles.end = mesh.triangles.len();
                 }
             }
@@ -253,4 +260,24 @@ pub fn read_run(dir: &Path) -> Result<RunView, CliError> {
         view.contact_pressure = f32_array(&cloth["contact_pressure"], view.cloth.len());
     }
     Ok(view)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A saved run's pieces were coloured as if every other piece existed
+    /// (the writer's bare `g` after each piece was read as a group).
+    #[test]
+    fn bare_group_lines_end_a_piece_and_start_none() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cloth.obj");
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n\
+                    g front\nf 1 2 3\ng\ng back\nf 2 4 3\ng\n";
+        std::fs::write(&path, text).unwrap();
+        let mesh = read_obj(&path).unwrap();
+        let names: Vec<&str> = mesh.groups.iter().map(|g| g.name.as_str()).collect();
+        assert_eq!(names, ["front", "back"]);
+        assert_eq!(mesh.groups[1].triangles, 1..2);
+    }
 }
