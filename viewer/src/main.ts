@@ -410,9 +410,17 @@ async function main(): Promise<void> {
   if (Object.keys(stages).length) {
     html += `<h3>Timings [s]</h3><table>${Object.entries(stages).map(([k, v]) => row(k.replace(/_/g, " "), fmt(v, 2))).join("")}</table>`;
   }
+  // Fit per piece (report.json `fit.pieces`, matched by name): 95th
+  // percentile strain and the share of the piece touching the body.
+  type PieceFit = { name: string; p95_strain?: number; contact_fraction?: number };
+  const fit = new Map<string, PieceFit>();
+  const fitPieces = (report.fit as { pieces?: PieceFit[] } | undefined)?.pieces;
+  if (Array.isArray(fitPieces)) for (const f of fitPieces) fit.set(f.name, f);
   html += `<h3>Pieces</h3><table>${data.cloth.pieces.map((p, i) => {
     const [r, g, b] = PIECES[i % PIECES.length].map((c) => Math.round(Math.pow(c, 1 / 2.2) * 255));
-    return `<tr><td><span style="display:inline-block;width:10px;height:10px;background:rgb(${r},${g},${b})"></span> ${esc(p.name)}</td><td>${p.particles[1] - p.particles[0]} particles</td></tr>`;
+    const f = fit.get(p.name);
+    const fitText = f && typeof f.p95_strain === "number" ? `, strain ${fmt(f.p95_strain * 100, 1)} % (p95), ${fmt((f.contact_fraction ?? 0) * 100, 0)} % touching` : "";
+    return `<tr><td><span style="display:inline-block;width:10px;height:10px;background:rgb(${r},${g},${b})"></span> ${esc(p.name)}</td><td>${p.particles[1] - p.particles[0]} particles${esc(fitText)}</td></tr>`;
   }).join("")}</table>`;
   if (frames) html += `<p>${frames.count} recorded frames, ${frames.particles} particles each.</p>`;
   if (report.muslin_version) html += `<p>muslin ${esc(String(report.muslin_version))}</p>`;

@@ -134,8 +134,19 @@ pub fn page_data(view: &RunView, report: &Value, frames: Option<&Frames>) -> Val
         "object": object,
         "frames": frames.and_then(frames_json),
         "seams": report.get("seams").cloned().unwrap_or(Value::Null),
-        "report": report,
+        "report": without_face_maps(report),
     })
+}
+
+/// report.json without `fit`'s per-face arrays: the page computes its own
+/// maps from the positions, and the arrays would double a large run's page.
+fn without_face_maps(report: &Value) -> Value {
+    let mut report = report.clone();
+    if let Some(fit) = report.get_mut("fit").and_then(Value::as_object_mut) {
+        fit.remove("face_strain");
+        fit.remove("face_pressure_pa");
+    }
+    report
 }
 
 /// Writes `DIR/index.html` for `view`, with DIR/report.json and the frames
