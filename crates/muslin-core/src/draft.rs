@@ -259,50 +259,43 @@ pub fn bodice_and_skirt(
         right_wrong: false,
     };
     let (bf, bb, sf, sb) = (0, 1, 2, 3);
-    let stitches = vec![
-        seam(
-            "left_shoulder",
-            at(bf, bodice::RIGHT_SHOULDER),
-            at(bb, bodice::LEFT_SHOULDER),
+    let mut stitches = Vec::new();
+    // Named by the wearer's side: the front's u > 0 edge is on her left.
+    for (name, [front, back], [right, left]) in [
+        (
+            "shoulder",
+            [bf, bb],
+            [bodice::RIGHT_SHOULDER, bodice::LEFT_SHOULDER],
         ),
-        seam(
-            "right_shoulder",
-            at(bf, bodice::LEFT_SHOULDER),
-            at(bb, bodice::RIGHT_SHOULDER),
+        ("side", [bf, bb], [bodice::RIGHT_SIDE, bodice::LEFT_SIDE]),
+        ("hip", [sf, sb], [skirt::RIGHT_UPPER, skirt::LEFT_UPPER]),
+        (
+            "skirt_side",
+            [sf, sb],
+            [skirt::RIGHT_LOWER, skirt::LEFT_LOWER],
         ),
-        seam(
-            "left_side",
-            at(bf, bodice::RIGHT_SIDE),
-            at(bb, bodice::LEFT_SIDE),
-        ),
-        seam(
-            "right_side",
-            at(bf, bodice::LEFT_SIDE),
-            at(bb, bodice::RIGHT_SIDE),
-        ),
-        seam(
-            "left_hip",
-            at(sf, skirt::RIGHT_UPPER),
-            at(sb, skirt::LEFT_UPPER),
-        ),
-        seam(
-            "right_hip",
-            at(sf, skirt::LEFT_UPPER),
-            at(sb, skirt::RIGHT_UPPER),
-        ),
-        seam(
-            "left_skirt_side",
-            at(sf, skirt::RIGHT_LOWER),
-            at(sb, skirt::LEFT_LOWER),
-        ),
-        seam(
-            "right_skirt_side",
-            at(sf, skirt::LEFT_LOWER),
-            at(sb, skirt::RIGHT_LOWER),
-        ),
-        seam("front_waist", at(bf, bodice::WAIST), at(sf, skirt::WAIST)),
-        seam("back_waist", at(bb, bodice::WAIST), at(sb, skirt::WAIST)),
-    ];
+    ] {
+        stitches.push(seam(
+            &format!("left_{name}"),
+            at(front, right),
+            at(back, left),
+        ));
+        stitches.push(seam(
+            &format!("right_{name}"),
+            at(front, left),
+            at(back, right),
+        ));
+    }
+    stitches.push(seam(
+        "front_waist",
+        at(bf, bodice::WAIST),
+        at(sf, skirt::WAIST),
+    ));
+    stitches.push(seam(
+        "back_waist",
+        at(bb, bodice::WAIST),
+        at(sb, skirt::WAIST),
+    ));
     Pattern {
         name: "bodice_and_skirt".into(),
         panels,
