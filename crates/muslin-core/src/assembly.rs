@@ -11,7 +11,7 @@
 //! Panels go where the pattern puts them ([`Panel::placement`]) or, without
 //! one, where [`crate::placement`] arranges them around the body.
 
-use crate::pattern::{Pattern, PatternError};
+use crate::pattern::{EdgeRef, Pattern, PatternError};
 use crate::piece::{Contour, Piece};
 use crate::seam::{OutlinePoint, SeamSpec};
 use glam::DVec2;
@@ -27,18 +27,167 @@ pub struct Assembly {
     pub unplaced: Vec<usize>,
 }
 
-/// Samples the pattern at `spacing` [m] into pieces and seams.
+/// A seam between two runs of edges (several edges in a row per side,
+/// e.g. a waist across darts). Each side runs through its edges in the
+/// order given, which should be the order its outline runs; both sides are
+/// spread over the same number of particle gaps in proportion to edge
+/// length. Orientation as for [`crate::pattern::Stitch`]: by default the
+/// end of side `a` meets the start of side `b`; with `right_wrong` start
+/// meets start. Where one side jumps between two edges that do not touch
+/// (across a dart), both ends pair with the other side's particle there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeamChain {
+    pub name: String,
+    pub a: Vec<EdgeRef>,
+    pub b: Vec<EdgeRef>,
+    pub right_wrong: bool,
+}
+
+impl SeamChain {
+    /// A pattern's own stitch: one edge a side.
+    pub fn from_stitch(stitch: &crate::pattern::Stitch) -> SeamChain {
+        SeamChain {
+            name: stitch.name.clone(),
+            a: vec![stitch.a],
+            b: vec![stitch.b],
+            right_wrong: stitch.right_wrong,
+        }
+    }
+}
+
+/// Samples the pattern at `spacing` [m] into pieces and seams (the
+/// pattern's own stitches).
 pub fn assemble(pattern: &Pattern, spacing: f64) -> Result<Assembly, PatternError> {
     pattern.validate()?;
-    // Sample counts of stitched edges: the longer edge's.
+    let chains: Vec<SeamChain> = pattern
+        .stitches
+        .iter()
+        .map(SeamChain::from_stitch)
+        .collect();
+    assemble_with(pattern, &chains, spacing)
+}
+
+/// Gap counts for edges of lengths `lengths` [m] summing to `total`, in
+/// proportion to length, each at least 1 (largest remainder; ties to the
+/// first edge).
+fn allocate(lengths: &[f64], total: usize) -> Vec<usize> {
+    let sum: f64 = lengths.iter().sum();
+    let ideal: Vec<f64> = lengths
+        .iter()
+        .map(|l| {
+            if sum > 0.0 {
+                total as f64 * l / sum
+            } else {
+                total as f64 / lengths.len() as f64
+            }
+        })
+        .collect();
+    let mut counts: Vec<usize> = ideal.iter().map(|x| (x.floor() as usize).max(1)).collect();
+    let deficit = |c: &[usize], i: usize| ideal[i] - c[i] as f64;
+    while counts.iter().sum::<usize>() < total {
+        let i = (0..counts.len())
+            .max_by(|&x, &y| {
+                deficit(&counts, x)
+                    .total_cmp(&deficit(&counts, y))
+                    .then(y.cmp(&x))
+            })
+            .expect("a side has edges");
+        counts[i] += 1;
+    }
+    while counts.iter().sum::<usize>() > total {
+        let Some(i) = (0..counts.len())
+            .filter(|&i| counts[i] > 1)
+            .min_by(|&x, &y| {
+                deficit(&counts, x)
+                    .total_cmp(&deficit(&counts, y))
+                    .then(x.cmp(&y))
+            })
+        else {
+            break;
+        };
+        counts[i] -= 1;
+    }
+    counts
+}
+
+/// Checks a chain's edges exist and that no edge is sewn twice.
+fn check_chains(pattern: &Pattern, chains: &[SeamChain]) -> Result<(), PatternError> {
+    let mut used: BTreeMap<EdgeRef, &str> = BTreeMap::new();
+    for chain in chains {
+        if chain.a.is_empty() || chain.b.is_empty() {
+            return Err(PatternError::EmptySeam {
+                stitch: chain.name.clone(),
+            });
+        }
+        for &at in chain.a.iter().chain(&chain.b) {
+            let panel = pattern
+                .panels
+                .get(at.panel)
+                .ok_or_else(|| PatternError::MissingPanel {
+                    stitch: chain.name.clone(),
+                    panel: at.panel,
+                    panel_count: pattern.panels.len(),
+                })?;
+            if at.edge >= panel.edges.len() {
+                return Err(PatternError::MissingEdge {
+                    stitch: chain.name.clone(),
+                    panel: panel.name.clone(),
+                    edge: at.edge,
+                    edge_count: panel.edges.len(),
+                });
+            }
+            if let Some(first) = used.insert(at, &chain.name) {
+                if first == chain.name {
+                    return Err(PatternError::SelfStitch {
+                        stitch: chain.name.clone(),
+                        panel: panel.name.clone(),
+                        edge: at.edge,
+                    });
+                }
+                return Err(PatternError::EdgeStitchedTwice {
+                    panel: panel.name.clone(),
+                    edge: at.edge,
+                    first: first.to_string(),
+                    second: chain.name.clone(),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Samples the pattern at `spacing` [m] into pieces, with the seams
+/// `chains` (the pattern's own stitches are not added: pass them in
+/// [`SeamChain::from_stitch`]).
+pub fn assemble_with(
+    pattern: &Pattern,
+    chains: &[SeamChain],
+    spacing: f64,
+) -> Result<Assembly, PatternError> {
+    for panel in &pattern.panels {
+        panel.validate()?;
+    }
+    check_chains(pattern, chains)?;
+    let edge = |at: EdgeRef| &pattern.panels[at.panel].edges[at.edge];
+    // Gap counts of sewn edges: each side spread over the larger side's
+    // count.
     let mut counts: BTreeMap<(usize, usize), usize> = BTreeMap::new();
-    for stitch in &pattern.stitches {
-        let edge = |at: crate::pattern::EdgeRef| &pattern.panels[at.panel].edges[at.edge];
-        let n = edge(stitch.a)
-            .sample_count(spacing)
-            .max(edge(stitch.b).sample_count(spacing));
-        counts.insert((stitch.a.panel, stitch.a.edge), n);
-        counts.insert((stitch.b.panel, stitch.b.edge), n);
+    let mut totals = Vec::with_capacity(chains.len());
+    for chain in chains {
+        let side_count = |side: &[EdgeRef]| -> usize {
+            side.iter().map(|&at| edge(at).sample_count(spacing)).sum()
+        };
+        let n = side_count(&chain.a)
+            .max(side_count(&chain.b))
+            .max(chain.a.len())
+            .max(chain.b.len());
+        for side in [&chain.a, &chain.b] {
+            let lengths: Vec<f64> = side.iter().map(|&at| edge(at).length()).collect();
+            for (&at, c) in side.iter().zip(allocate(&lengths, n)) {
+                counts.insert((at.panel, at.edge), c);
+            }
+        }
+        totals.push(n);
     }
     let mut pieces = Vec::with_capacity(pattern.panels.len());
     // Per panel, per edge: the index of its first outline point.
@@ -75,31 +224,55 @@ pub fn assemble(pattern: &Pattern, spacing: f64) -> Result<Assembly, PatternErro
         pieces.push(piece);
         edge_starts.push(starts);
     }
-    let seams = pattern
-        .stitches
+    let seams = chains
         .iter()
-        .map(|stitch| {
-            // Outline points of an edge, end point included.
-            let points = |at: crate::pattern::EdgeRef| -> Vec<OutlinePoint> {
-                let starts = &edge_starts[at.panel];
-                let total = *starts.last().expect("a panel has edges");
-                (starts[at.edge]..=starts[at.edge + 1])
-                    .map(|k| OutlinePoint {
-                        piece: at.panel,
-                        point: k % total,
-                    })
-                    .collect()
+        .zip(totals)
+        .map(|(chain, n)| {
+            // Per gap index k = 0..=n along the side, its outline points
+            // (two where the side jumps between edges that do not touch).
+            let side_points = |side: &[EdgeRef]| -> Vec<Vec<OutlinePoint>> {
+                let mut at_k: Vec<Vec<OutlinePoint>> = vec![Vec::new(); n + 1];
+                let mut k0 = 0;
+                for &at in side {
+                    let starts = &edge_starts[at.panel];
+                    let total = *starts.last().expect("a panel has edges");
+                    let (first, last) = (starts[at.edge], starts[at.edge + 1]);
+                    for (j, point) in (first..=last).enumerate() {
+                        let p = OutlinePoint {
+                            piece: at.panel,
+                            point: point % total,
+                        };
+                        let slot = &mut at_k[(k0 + j).min(n)];
+                        if slot.last() != Some(&p) {
+                            slot.push(p);
+                        }
+                    }
+                    k0 += last - first;
+                }
+                at_k
             };
-            let (a, mut b) = (points(stitch.a), points(stitch.b));
-            if !stitch.right_wrong {
+            let a = side_points(&chain.a);
+            let mut b = side_points(&chain.b);
+            if !chain.right_wrong {
                 b.reverse();
             }
-            let length =
-                |at: crate::pattern::EdgeRef| pattern.panels[at.panel].edges[at.edge].length();
+            let mut pairs = Vec::new();
+            for (pa, pb) in a.iter().zip(&b) {
+                if pa.len() == pb.len() {
+                    pairs.extend(pa.iter().zip(pb).map(|(x, y)| [*x, *y]));
+                } else {
+                    for x in pa {
+                        for y in pb {
+                            pairs.push([*x, *y]);
+                        }
+                    }
+                }
+            }
+            let length = |side: &[EdgeRef]| side.iter().map(|&at| edge(at).length()).sum::<f64>();
             SeamSpec {
-                name: stitch.name.clone(),
-                pairs: a.into_iter().zip(b).map(|(a, b)| [a, b]).collect(),
-                lengths: [length(stitch.a), length(stitch.b)],
+                name: chain.name.clone(),
+                pairs,
+                lengths: [length(&chain.a), length(&chain.b)],
             }
         })
         .collect();

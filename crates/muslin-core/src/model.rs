@@ -341,7 +341,7 @@ impl ModelBuilder {
                 model.triangles.push(t.map(|i| i + base));
             }
             for (i, &p) in mesh.rest.iter().enumerate() {
-                model.initial_positions.push(piece.placement.apply(p));
+                model.initial_positions.push(piece.initial_position(p));
                 model.rest.push(p);
                 model.mass.push(f.density * area[i]);
                 model.particle_area.push(area[i]);

@@ -486,6 +486,145 @@ impl Panel {
         self.signed_area() > 0.0
     }
 
+    /// The mirror image of this panel (the other piece of a "cut 2" pair),
+    /// named `name`: reflected across the vertical line through the middle
+    /// of its bounding box, the outline run backwards so it keeps its
+    /// winding (the reflection's right side is the right side of the
+    /// other half of the garment). Edge `i` of the copy is the mirror of
+    /// edge `i` of this panel, labelled `<name>:<i>`, so the copy lists its
+    /// edges in the reverse of the original's order. Holes, notches, the
+    /// grain and fold lines are mirrored too.
+    pub fn mirrored(&self, name: impl Into<String>) -> Panel {
+        let name = name.into();
+        let (lo, hi) = self.bounds();
+        let axis_u = 0.5 * (lo.x + hi.x);
+        let m = |p: DVec2| DVec2::new(2.0 * axis_u - p.x, p.y);
+        let ring = |edges: &[Edge], label: &dyn Fn(usize) -> Option<String>| -> Vec<Edge> {
+            (0..edges.len())
+                .rev()
+                .map(|i| {
+                    let mut e = mirror_edge(&edges[i], &m).reversed();
+                    e.label = label(i);
+                    e
+                })
+                .collect()
+        };
+        let mut out = self.clone();
+        out.edges = ring(&self.edges, &|i| Some(format!("{name}:{i}")));
+        out.holes = self
+            .holes
+            .iter()
+            .enumerate()
+            .map(|(h, hole)| ring(hole, &|i| Some(format!("{name}:hole{h}:{i}"))))
+            .collect();
+        for n in &mut out.notches {
+            n.position = m(n.position);
+            n.edge = n.edge.map(|e| self.edges.len() - 1 - e);
+        }
+        out.grain_line = self.grain_line.map(|[a, b]| [m(a), m(b)]);
+        out.fold_lines = self.fold_lines.iter().map(|&[a, b]| [m(a), m(b)]).collect();
+        out.placement = None;
+        out.name = name;
+        out
+    }
+
+    /// This panel unfolded about outline edge `fold` (a piece cut on the
+    /// fold, drafted as a half), which must be straight: the half and its
+    /// mirror image across the fold line, joined there. The half's edges
+    /// keep their labels (`<panel>:<i>` where they had none); the mirrored
+    /// edges are labelled `<label>m` (`penelope.front:3m`); the fold edge
+    /// itself is gone and kept in `fold_lines`. The outline starts at the
+    /// edge after the fold and keeps its winding.
+    pub fn unfolded(&self, fold: usize) -> Result<Panel, String> {
+        let n = self.edges.len();
+        let Some(f) = self.edges.get(fold) else {
+            return Err(format!(
+                "panel '{}' has {n} edges (0 to {}), edge {fold} does not exist",
+                self.name,
+                n.saturating_sub(1)
+            ));
+        };
+        if f.curve != Curve::Straight && !edge_is_straight(f) {
+            return Err(format!(
+                "panel '{}': edge {fold} is curved; a fold line must be straight",
+                self.name
+            ));
+        }
+        let (a, b) = (f.start, f.end);
+        let d = b - a;
+        if d.length_squared() <= 0.0 {
+            return Err(format!("panel '{}': edge {fold} has no length", self.name));
+        }
+        let dir = d.normalize();
+        let m = |p: DVec2| {
+            let r = p - a;
+            a + dir * (2.0 * r.dot(dir)) - r
+        };
+        let label = |i: usize| {
+            self.edges[i]
+                .label
+                .clone()
+                .unwrap_or_else(|| format!("{}:{i}", self.name))
+        };
+        let mut edges = Vec::with_capacity(2 * n - 2);
+        // The half, from the fold's end round to its start.
+        for k in 1..n {
+            let i = (fold + k) % n;
+            let mut e = self.edges[i].clone();
+            e.label = Some(label(i));
+            edges.push(e);
+        }
+        // Its mirror image, run backwards from the fold's start to its end.
+        for k in (1..n).rev() {
+            let i = (fold + k) % n;
+            let mut e = mirror_edge(&self.edges[i], &m).reversed();
+            e.label = Some(format!("{}m", label(i)));
+            edges.push(e);
+        }
+        let mut out = self.clone();
+        out.edges = edges;
+        let holes: Vec<Vec<Edge>> = self
+            .holes
+            .iter()
+            .map(|hole| {
+                hole.iter()
+                    .rev()
+                    .map(|e| mirror_edge(e, &m).reversed())
+                    .collect()
+            })
+            .collect();
+        out.holes.extend(holes);
+        let notches: Vec<Notch> = self
+            .notches
+            .iter()
+            .map(|n| Notch {
+                position: m(n.position),
+                edge: None,
+                ..n.clone()
+            })
+            .collect();
+        for n in &mut out.notches {
+            n.edge = None;
+        }
+        out.notches.extend(notches);
+        out.fold_lines.push([a, b]);
+        Ok(out)
+    }
+
+    /// Bounding box of the outline's end and control points [m].
+    pub fn bounds(&self) -> (DVec2, DVec2) {
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for e in &self.edges {
+            for k in 0..=8 {
+                let p = e.point(k as f64 / 8.0);
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        (lo, hi)
+    }
+
     /// Checks the outline and holes are non-empty, finite and closed.
     pub fn validate(&self) -> Result<(), PatternError> {
         for (ring_index, ring) in self.rings().enumerate() {
@@ -520,6 +659,51 @@ impl Panel {
             }
         }
         Ok(())
+    }
+}
+
+/// `e` reflected by `m` (an affine reflection), running the same way.
+fn mirror_edge(e: &Edge, m: &dyn Fn(DVec2) -> DVec2) -> Edge {
+    let curve = match e.curve {
+        Curve::Straight => Curve::Straight,
+        Curve::Quadratic { control } => Curve::Quadratic {
+            control: m(control),
+        },
+        Curve::Cubic { control1, control2 } => Curve::Cubic {
+            control1: m(control1),
+            control2: m(control2),
+        },
+        Curve::Arc {
+            center,
+            radius,
+            sweep,
+        } => Curve::Arc {
+            center: m(center),
+            radius,
+            sweep: -sweep,
+        },
+    };
+    Edge {
+        start: m(e.start),
+        end: m(e.end),
+        curve,
+        label: e.label.clone(),
+    }
+}
+
+/// A Bézier whose control points lie on its chord (within 1 µm) is straight.
+fn edge_is_straight(e: &Edge) -> bool {
+    let d = e.end - e.start;
+    let len = d.length();
+    if len <= 0.0 {
+        return false;
+    }
+    let off = |p: DVec2| (p - e.start).perp_dot(d).abs() / len;
+    match e.curve {
+        Curve::Straight => true,
+        Curve::Quadratic { control } => off(control) < 1e-6,
+        Curve::Cubic { control1, control2 } => off(control1) < 1e-6 && off(control2) < 1e-6,
+        Curve::Arc { .. } => false,
     }
 }
 
@@ -635,6 +819,8 @@ pub enum PatternError {
         panel: String,
         edge: usize,
     },
+    #[error("stitch '{stitch}' has no edges on one of its sides")]
+    EmptySeam { stitch: String },
     #[error("edge {edge} of panel '{panel}' is in two stitches, '{first}' and '{second}'")]
     EdgeStitchedTwice {
         panel: String,

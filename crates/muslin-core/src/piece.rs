@@ -237,6 +237,37 @@ impl Placement {
     }
 }
 
+/// A bend of the placed piece onto a vertical cylinder (garment CAD's
+/// arrangement around the body): a point placed at horizontal distance `h`
+/// from the axis and `s` along the tangent of the piece's plane goes to
+/// the angle `s / radius` round the axis at distance `h`. Arc length on the
+/// cylinder of `radius` [m] equals `s`, so a piece lying in the plane
+/// tangent to that cylinder is bent without stretch; heights are kept.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wrap {
+    /// A point of the vertical axis [m] (its y does not matter).
+    pub axis: DVec3,
+    /// [m]
+    pub radius: f64,
+}
+
+impl Wrap {
+    /// Bends `p` [m], a point placed by `placement`, onto the cylinder.
+    pub fn apply(&self, placement: &Placement, p: DVec3) -> DVec3 {
+        let normal = placement.rotation * DVec3::Z;
+        let n = DVec3::new(normal.x, 0.0, normal.z);
+        if n.length_squared() < 1e-12 || !(self.radius > 0.0) {
+            return p; // a horizontal piece: nothing to bend round a vertical axis
+        }
+        let n = n.normalize();
+        let t = DVec3::Y.cross(n);
+        let d = p - self.axis;
+        let (s, h) = (d.dot(t), d.dot(n));
+        let (sin, cos) = (s / self.radius).sin_cos();
+        DVec3::new(self.axis.x, p.y, self.axis.z) + (t * sin + n * cos) * h
+    }
+}
+
 /// Which particles of a piece are held fixed.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum Pins {
@@ -254,6 +285,8 @@ pub struct Piece {
     /// Particle spacing [m].
     pub spacing: f64,
     pub placement: Placement,
+    /// Bent onto a cylinder after the placement ([`Wrap`]); None: flat.
+    pub wrap: Option<Wrap>,
     pub pins: Pins,
     /// Angle of the warp (grain line) from the piece's u axis [rad].
     pub grain_angle: f64,
@@ -264,12 +297,23 @@ pub struct Piece {
 }
 
 impl Piece {
+    /// Where the piece-plane point `uv` [m] starts in the scene [m]: the
+    /// placement, then the wrap if there is one.
+    pub fn initial_position(&self, uv: DVec2) -> DVec3 {
+        let p = self.placement.apply(uv);
+        match &self.wrap {
+            Some(w) => w.apply(&self.placement, p),
+            None => p,
+        }
+    }
+
     pub fn new(name: impl Into<String>, contour: Contour, spacing: f64) -> Piece {
         Piece {
             name: name.into(),
             contour,
             spacing,
             placement: Placement::default(),
+            wrap: None,
             pins: Pins::None,
             grain_angle: 0.0,
             layer: 0,

@@ -16,6 +16,7 @@ mod obj;
 pub mod pattern;
 mod ply;
 pub mod scene;
+mod scene_pattern;
 pub mod scenes;
 pub mod sew;
 pub mod solid;

@@ -72,14 +72,14 @@ pub fn parse_scene(
     file.build(&ctx, base_dir)
 }
 
-struct Context<'a> {
+pub(crate) struct Context<'a> {
     path: &'a Path,
     text: &'a str,
 }
 
 impl Context<'_> {
     /// Line (from 1) of byte offset `offset`.
-    fn line_of(&self, offset: usize) -> usize {
+    pub(crate) fn line_of(&self, offset: usize) -> usize {
         let end = offset.min(self.text.len());
         self.text.as_bytes()[..end]
             .iter()
@@ -88,7 +88,7 @@ impl Context<'_> {
             + 1
     }
 
-    fn at(&self, span: &Range<usize>, message: impl Into<String>) -> FormatError {
+    pub(crate) fn at(&self, span: &Range<usize>, message: impl Into<String>) -> FormatError {
         FormatError::at_line(self.path, self.line_of(span.start), message)
     }
 
@@ -126,6 +126,10 @@ struct SceneFile {
     objects: Vec<Spanned<ObjectSpec>>,
     #[serde(default, rename = "piece")]
     pieces: Vec<Spanned<PieceSpec>>,
+    #[serde(default, rename = "pattern")]
+    patterns: Vec<Spanned<PatternSpec>>,
+    #[serde(default, rename = "seam")]
+    seams: Vec<Spanned<SeamTable>>,
     self_collision: Option<Spanned<SelfCollisionSpec>>,
 }
 
@@ -324,7 +328,104 @@ struct ObjectSpec {
     size: Option<Vec<f64>>,
     faces: Option<usize>,
     center: Option<[f64; 3]>,
+    measurements: Option<DressFormSpec>,
 }
+
+/// `measurements = { ... }` of a builtin dress form [m]: a standard size
+/// (`standard = "EU38"`, the default), then any girth or length given.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct DressFormSpec {
+    standard: Option<String>,
+    bust: Option<f64>,
+    waist: Option<f64>,
+    hip: Option<f64>,
+    neck: Option<f64>,
+    back_length: Option<f64>,
+    shoulder_width: Option<f64>,
+    waist_to_hip: Option<f64>,
+    hip_to_base: Option<f64>,
+    waist_height: Option<f64>,
+}
+
+impl DressFormSpec {
+    fn build(&self) -> Result<DressFormMeasurements, String> {
+        let mut m = match &self.standard {
+            None => DressFormMeasurements::default(),
+            Some(name) => {
+                let size = shapes::StandardSize::ALL
+                    .into_iter()
+                    .find(|s| format!("EU{}", s.eu_number()).eq_ignore_ascii_case(name))
+                    .ok_or_else(|| {
+                        format!(
+                            "measurements.standard: expected one of {}, found \"{name}\"",
+                            shapes::StandardSize::ALL
+                                .iter()
+                                .map(|s| format!("EU{}", s.eu_number()))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    })?;
+                DressFormMeasurements::standard(size)
+            }
+        };
+        for (key, value, field, range) in [
+            ("bust", self.bust, &mut m.bust_girth_m, 0.4..2.0),
+            ("waist", self.waist, &mut m.waist_girth_m, 0.3..2.0),
+            ("hip", self.hip, &mut m.hip_girth_m, 0.4..2.0),
+            ("neck", self.neck, &mut m.neck_girth_m, 0.15..0.8),
+            (
+                "back_length",
+                self.back_length,
+                &mut m.back_length_m,
+                0.2..0.8,
+            ),
+            (
+                "shoulder_width",
+                self.shoulder_width,
+                &mut m.shoulder_width_m,
+                0.2..0.8,
+            ),
+            (
+                "waist_to_hip",
+                self.waist_to_hip,
+                &mut m.waist_to_hip_m,
+                0.05..0.5,
+            ),
+            (
+                "hip_to_base",
+                self.hip_to_base,
+                &mut m.hip_to_base_m,
+                0.02..0.5,
+            ),
+            (
+                "waist_height",
+                self.waist_height,
+                &mut m.waist_height_m,
+                0.5..2.5,
+            ),
+        ] {
+            if let Some(v) = value {
+                if !range.contains(&v) {
+                    return Err(format!(
+                        "measurements.{key} must be from {} to {} m, got {v}",
+                        range.start, range.end
+                    ));
+                }
+                *field = v;
+            }
+        }
+        if m.waist_girth_m >= m.hip_girth_m.min(m.bust_girth_m) {
+            return Err(format!(
+                "measurements: the waist ({} m) must be smaller than the bust ({} m) and the hip ({} m)",
+                m.waist_girth_m, m.bust_girth_m, m.hip_girth_m
+            ));
+        }
+        Ok(m)
+    }
+}
+
+use crate::scene_pattern::{PatternSpec, SeamTable};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -375,11 +476,11 @@ fn default_segments() -> usize {
 // From the schema to a BuiltScene
 // ---------------------------------------------------------------------------
 
-fn finite3(v: [f64; 3]) -> bool {
+pub(crate) fn finite3(v: [f64; 3]) -> bool {
     v.iter().all(|c| c.is_finite())
 }
 
-fn euler_deg(degrees: [f64; 3]) -> DQuat {
+pub(crate) fn euler_deg(degrees: [f64; 3]) -> DQuat {
     let r = DVec3::from_array(degrees) * (std::f64::consts::PI / 180.0);
     DQuat::from_euler(glam::EulerRot::ZYX, r.z, r.y, r.x)
 }
@@ -441,13 +542,20 @@ impl SceneFile {
             builder = builder.object(name, mesh);
         }
 
-        if self.pieces.is_empty() {
+        if self.pieces.is_empty() && self.patterns.is_empty() {
             return Err(FormatError::whole(
                 ctx.path,
-                "expected at least one [[piece]] of fabric, found none",
+                "expected at least one [[piece]] or [[pattern]] of fabric, found none",
+            ));
+        }
+        if !self.seams.is_empty() && self.patterns.is_empty() {
+            return Err(ctx.at(
+                &self.seams[0].span(),
+                "seam[0]: [[seam]] tables sew the panels of a [[pattern]]; the scene has none",
             ));
         }
         let mut piece_spans = Vec::new();
+        let self_piece_count = self.pieces.len();
         for (index, spanned) in self.pieces.into_iter().enumerate() {
             let span = spanned.span();
             let piece = spanned.into_inner().build(ctx, &span, index)?;
@@ -463,7 +571,21 @@ impl SceneFile {
             builder = builder.piece(piece);
             piece_spans.push(span);
         }
+        if !self.patterns.is_empty() {
+            let spans = crate::scene_pattern::add_patterns(
+                ctx,
+                base_dir,
+                self.patterns,
+                self.seams,
+                &mut builder,
+            )?;
+            piece_spans.extend(spans);
+        }
 
+        let first_pattern_piece = piece_spans
+            .len()
+            .min(builder.pieces.len())
+            .min(self_piece_count);
         // Mesh the pieces now (objects left out: their grids are the costly
         // part and cannot fail), so meshing errors point at their piece and
         // the default step can be taken from the model.
@@ -478,7 +600,10 @@ impl SceneFile {
             };
             let index = piece.and_then(|name| builder.pieces.iter().position(|p| &p.name == name));
             match index {
-                Some(i) => ctx.at(&piece_spans[i], format!("piece[{i}]: {e}")),
+                Some(i) if i < first_pattern_piece => {
+                    ctx.at(&piece_spans[i], format!("piece[{i}]: {e}"))
+                }
+                Some(i) => ctx.at(&piece_spans[i], e.to_string()),
                 None => FormatError::whole(ctx.path, e.to_string()),
             }
         })?;
@@ -619,6 +744,7 @@ impl ObjectSpec {
             ("size", self.size.is_some()),
             ("faces", self.faces.is_some()),
             ("center", self.center.is_some()),
+            ("measurements", self.measurements.is_some()),
         ];
         let (default_name, mut mesh, report) = match (&self.file, &self.builtin) {
             (Some(_), Some(_)) => {
@@ -691,7 +817,7 @@ impl ObjectSpec {
     /// The builtin's mesh, in metres, +Y up.
     fn builtin_mesh(&self, builtin: &str, params: &[(&str, bool)]) -> Result<TriMesh, String> {
         let allowed: &[&str] = match builtin {
-            "dress_form" => &["faces"],
+            "dress_form" => &["faces", "measurements"],
             "sphere" => &["radius", "faces", "center"],
             "box" => &["size", "center"],
             "plane" => &["size", "center"],
@@ -744,7 +870,13 @@ impl ObjectSpec {
             size.iter().map(|&v| positive("size", v)).collect()
         };
         let mut mesh = match builtin {
-            "dress_form" => shapes::dress_form(&DressFormMeasurements::default(), faces),
+            "dress_form" => shapes::dress_form(
+                &self.measurements.as_ref().map_or_else(
+                    || Ok(DressFormMeasurements::default()),
+                    DressFormSpec::build,
+                )?,
+                faces,
+            ),
             "sphere" => {
                 let mut m = shapes::sphere_with_faces(
                     positive("radius", self.radius.unwrap_or(0.5))?,

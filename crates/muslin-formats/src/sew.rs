@@ -6,6 +6,7 @@ use std::path::Path;
 use muslin_core::assembly::{assemble, Assembly};
 use muslin_core::implicit::ImplicitSettings;
 use muslin_core::pattern::Pattern;
+use muslin_core::placement::{self, PlaceOptions};
 use muslin_core::solver::Integrator;
 use muslin_core::{Fabric, ModelBuilder, SelfCollision, SettleCriterion, TriMesh};
 
@@ -56,29 +57,57 @@ pub fn sewing_fabric() -> Fabric {
         .fabric
 }
 
-/// The pattern's pieces and seams at `spacing` [m]; an error naming the
-/// panels when some have no placement (they need a scene file).
+/// The pattern's pieces and seams at `spacing` [m]. Panels the pattern
+/// does not place are placed around `body` ([`muslin_core::placement`])
+/// when the pattern has stitches; without stitches (SVG, DXF) or without a
+/// body, an error naming the panels (seams and placement then go in a
+/// scene file).
 pub fn placed_assembly(
     pattern: &Pattern,
     pattern_path: &Path,
     spacing: f64,
+    body: Option<&TriMesh>,
 ) -> Result<Assembly, FormatError> {
-    let assembly =
+    let mut assembly =
         assemble(pattern, spacing).map_err(|e| FormatError::whole(pattern_path, e.to_string()))?;
-    if !assembly.unplaced.is_empty() {
-        let names: Vec<&str> = assembly
-            .unplaced
-            .iter()
-            .map(|&p| pattern.panels[p].name.as_str())
-            .collect();
+    if assembly.unplaced.is_empty() {
+        return Ok(assembly);
+    }
+    let names: Vec<&str> = assembly
+        .unplaced
+        .iter()
+        .map(|&p| pattern.panels[p].name.as_str())
+        .collect();
+    if pattern.stitches.is_empty() {
         return Err(FormatError::whole(
             pattern_path,
             format!(
-                "panels without a placement: {} (give each a position in a scene file)",
+                "panels without a placement: {}, and the pattern names no seams (SVG and DXF \
+                 patterns have none): name them in a scene file ([[pattern]] and [[seam]] \
+                 tables, docs/scene-format.md) and run `muslin run SCENE.toml`",
                 names.join(", ")
             ),
         ));
     }
+    let Some(body) = body else {
+        return Err(FormatError::whole(
+            pattern_path,
+            format!(
+                "panels without a placement: {} (give each a position in a scene file, or a body to place them around)",
+                names.join(", ")
+            ),
+        ));
+    };
+    placement::place(
+        &mut assembly.pieces,
+        &assembly.unplaced,
+        &[],
+        body,
+        &assembly.seams,
+        &PlaceOptions::default(),
+    )
+    .map_err(|e| FormatError::whole(pattern_path, format!("automatic placement: {e}")))?;
+    assembly.unplaced.clear();
     Ok(assembly)
 }
 
@@ -91,7 +120,7 @@ pub fn sew_scene(
     import: Option<ImportReport>,
     options: &SewOptions,
 ) -> Result<BuiltScene, FormatError> {
-    let assembly = placed_assembly(pattern, pattern_path, options.spacing)?;
+    let assembly = placed_assembly(pattern, pattern_path, options.spacing, Some(&body))?;
     let mut builder = ModelBuilder::new(options.fabric.clone()).object(body_name, body);
     builder.pieces = assembly.pieces;
     builder.seams = assembly.seams;

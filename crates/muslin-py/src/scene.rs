@@ -455,7 +455,9 @@ impl PyScene {
 
     /// Adds every panel of a sewing pattern file (GarmentCode .json, .svg,
     /// .dxf) as pieces at `spacing` [m], placed where the pattern puts
-    /// them, with its stitches as seams; returns the new pieces' names.
+    /// them (panels it does not place: around the scene's first object,
+    /// when the pattern has stitches), with its stitches as seams; returns
+    /// the new pieces' names.
     #[pyo3(signature = (path, *, spacing = 0.01))]
     fn add_pattern(&mut self, path: PathBuf, spacing: f64) -> PyResult<Vec<String>> {
         if !(spacing.is_finite() && spacing > 0.0) {
@@ -464,7 +466,8 @@ impl PyScene {
             )));
         }
         let pattern = read_pattern(&path).map_err(errors::input)?;
-        let assembly = placed_assembly(&pattern, &path, spacing).map_err(errors::input)?;
+        let body = self.scene.builder.objects.first().map(|(_, mesh)| mesh);
+        let assembly = placed_assembly(&pattern, &path, spacing, body).map_err(errors::input)?;
         let builder = &mut self.scene.builder;
         let offset = builder.pieces.len();
         for piece in &assembly.pieces {
