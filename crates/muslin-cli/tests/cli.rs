@@ -421,3 +421,40 @@ fn sew_a_folder_sews_each_pattern_and_records_the_ones_that_fail() {
     assert!(rows[1]["seams"].as_u64().unwrap() == 18);
     assert!(out.join("shirt/report.json").is_file());
 }
+
+#[test]
+fn sew_on_an_svg_says_the_seams_go_in_a_scene_file() {
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = muslin(&[
+        "sew",
+        &format!("{assets}/patterns/freesewing/penelope_cisFemaleAdult36_outline.svg"),
+        "--body",
+        &format!("{assets}/bodies/mean_all.obj"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = bad_input(&o);
+    assert!(
+        e.contains("penelope_cisFemaleAdult36_outline.svg")
+            && e.contains("penelope.back, penelope.front, penelope.waistband")
+            && e.contains("[[seam]]")
+            && e.contains("muslin run"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
+
+#[test]
+fn the_penelope_example_scene_reads_as_shipped() {
+    // The example as shipped (its pattern path relative to the repository),
+    // only checked to read and build here: tests/scene_patterns.rs runs it.
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/penelope_dress_form.toml"
+    );
+    let scene = muslin_formats::read_scene(Path::new(example)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.builder.pieces.len(), 4);
+    assert_eq!(scene.builder.seams.len(), 13);
+}

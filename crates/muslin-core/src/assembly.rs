@@ -282,3 +282,73 @@ pub fn assemble_with(
         unplaced,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pattern::{Edge, Panel};
+
+    fn rect(name: &str, w: f64, h: f64) -> Panel {
+        let p = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)].map(|(x, y)| DVec2::new(x, y));
+        Panel::new(
+            name,
+            (0..4)
+                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn allocation_is_proportional_and_sums_to_the_total() {
+        assert_eq!(allocate(&[1.0, 1.0], 4), [2, 2]);
+        assert_eq!(allocate(&[3.0, 1.0], 8), [6, 2]);
+        assert_eq!(allocate(&[1.0, 0.001, 1.0], 4).iter().sum::<usize>(), 4);
+        assert!(allocate(&[1.0, 0.001, 1.0], 4).iter().all(|&c| c >= 1));
+    }
+
+    #[test]
+    fn a_chain_of_two_edges_pairs_with_one_edge_end_to_end() {
+        // a: the top of a 0.4 m wide panel; b: two edges of another panel
+        // (its bottom and right side, 0.2 + 0.2 m) in outline order.
+        let pattern = Pattern {
+            panels: vec![rect("p", 0.4, 0.2), rect("q", 0.2, 0.2)],
+            ..Pattern::default()
+        };
+        let chain = SeamChain {
+            name: "s".into(),
+            a: vec![EdgeRef { panel: 0, edge: 2 }],
+            b: vec![EdgeRef { panel: 1, edge: 0 }, EdgeRef { panel: 1, edge: 1 }],
+            right_wrong: false,
+        };
+        let a = assemble_with(&pattern, &[chain.clone()], 0.05).unwrap();
+        let s = &a.seams[0];
+        // 8 gaps each side: 9 pairs, the shared corner of b's edges once.
+        assert_eq!(s.pairs.len(), 9);
+        let pos = |p: &OutlinePoint| a.pieces[p.piece].contour.outer[p.point];
+        // End of a (p's top-left corner) meets the start of b (q's origin).
+        assert_eq!(pos(&s.pairs[8][0]), DVec2::new(0.0, 0.2));
+        assert_eq!(pos(&s.pairs[8][1]), DVec2::ZERO);
+        assert_eq!(
+            pos(&s.pairs[4][1]),
+            DVec2::new(0.2, 0.0),
+            "b's corner at the middle"
+        );
+        assert!((s.lengths[0] - 0.4).abs() < 1e-12 && (s.lengths[1] - 0.4).abs() < 1e-12);
+        // An edge in two seams, and an empty side, are errors.
+        let twice = SeamChain {
+            name: "t".into(),
+            a: vec![EdgeRef { panel: 0, edge: 0 }],
+            b: vec![EdgeRef { panel: 1, edge: 1 }],
+            right_wrong: false,
+        };
+        assert!(matches!(
+            assemble_with(&pattern, &[chain.clone(), twice], 0.05),
+            Err(PatternError::EdgeStitchedTwice { .. })
+        ));
+        let empty = SeamChain { b: vec![], ..chain };
+        assert!(matches!(
+            assemble_with(&pattern, &[empty], 0.05),
+            Err(PatternError::EmptySeam { .. })
+        ));
+    }
+}

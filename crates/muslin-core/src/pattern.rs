@@ -1155,4 +1155,81 @@ mod tests {
             }
         }
     }
+
+    /// A 0.2 × 0.3 m half with a quarter-circle corner, its fold on edge 0
+    /// (the u = 0 side), counter-clockwise.
+    fn half_panel() -> Panel {
+        let p = [
+            DVec2::new(0.0, 0.3),
+            DVec2::new(0.0, 0.0),
+            DVec2::new(0.2, 0.0),
+            DVec2::new(0.2, 0.2),
+            DVec2::new(0.1, 0.3),
+        ];
+        let mut edges: Vec<Edge> = (0..4).map(|i| Edge::straight(p[i], p[i + 1])).collect();
+        edges.push(Edge::with_curve(
+            p[4],
+            p[0],
+            Curve::Quadratic {
+                control: DVec2::new(0.05, 0.32),
+            },
+        ));
+        edges[3].curve = Curve::Arc {
+            center: DVec2::new(0.1, 0.2),
+            radius: 0.1,
+            sweep: FRAC_PI_2,
+        };
+        Panel::new("half", edges)
+    }
+
+    #[test]
+    fn unfolding_doubles_the_panel_and_keeps_it_closed_and_wound() {
+        let half = half_panel();
+        half.validate().unwrap();
+        assert!(half.is_counter_clockwise());
+        let full = half.unfolded(0).unwrap();
+        full.validate().unwrap();
+        assert!(full.is_counter_clockwise());
+        assert_eq!(full.edges.len(), 2 * half.edges.len() - 2);
+        assert!((full.area() - 2.0 * half.area()).abs() < 1e-9);
+        let labels: Vec<&str> = full
+            .edges
+            .iter()
+            .map(|e| e.label.as_deref().unwrap())
+            .collect();
+        assert_eq!(
+            labels,
+            ["half:1", "half:2", "half:3", "half:4", "half:4m", "half:3m", "half:2m", "half:1m"]
+        );
+        // Mirrored edges have the lengths of their originals.
+        for i in 1..5 {
+            let m = full
+                .edges
+                .iter()
+                .find(|e| e.label.as_deref() == Some(&format!("half:{i}m")));
+            assert!((m.unwrap().length() - half.edges[i].length()).abs() < 1e-12);
+        }
+        assert_eq!(full.fold_lines.len(), 1);
+        assert!(half.unfolded(4).is_err(), "a curved fold");
+        assert!(half.unfolded(9).is_err());
+    }
+
+    #[test]
+    fn a_mirrored_copy_keeps_area_winding_and_edge_names() {
+        let half = half_panel();
+        let copy = half.mirrored("copy");
+        copy.validate().unwrap();
+        assert!(copy.is_counter_clockwise());
+        assert!((copy.area() - half.area()).abs() < 1e-12);
+        assert_eq!(copy.name, "copy");
+        for (j, e) in copy.edges.iter().enumerate() {
+            let i = half.edges.len() - 1 - j;
+            assert_eq!(e.label.as_deref(), Some(format!("copy:{i}").as_str()));
+            assert!((e.length() - half.edges[i].length()).abs() < 1e-12);
+        }
+        // Reflected across the middle of the bounding box.
+        let (lo, hi) = half.bounds();
+        let (clo, chi) = copy.bounds();
+        assert!((lo - clo).length() < 1e-12 && (hi - chi).length() < 1e-12);
+    }
 }

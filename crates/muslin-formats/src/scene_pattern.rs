@@ -510,14 +510,20 @@ pub(crate) fn add_patterns(
 }
 
 /// The index of the edge of `panel` named by `key`: its label (`key` or
-/// `<panel>:<key>`), else an edge index.
+/// `<panel>:<key>`), else the index of an unlabelled edge.
 fn edge_by_key(panel: &Panel, key: &str) -> Option<usize> {
     let full = format!("{}:{key}", panel.name);
     panel
         .edges
         .iter()
         .position(|e| e.label.as_deref() == Some(&full) || e.label.as_deref() == Some(key))
-        .or_else(|| key.parse::<usize>().ok().filter(|&i| i < panel.edges.len()))
+        .or_else(|| {
+            // An index only names an edge without a label of its own (an
+            // unfolded panel's labels are not its indices).
+            key.parse::<usize>()
+                .ok()
+                .filter(|&i| panel.edges.get(i).is_some_and(|e| e.label.is_none()))
+        })
 }
 
 /// The keys of a panel's edges, for messages: `0, 1, 2, …`.
