@@ -320,7 +320,7 @@ mod tests {
             b: vec![EdgeRef { panel: 1, edge: 0 }, EdgeRef { panel: 1, edge: 1 }],
             right_wrong: false,
         };
-        let a = assemble_with(&pattern, &[chain.clone()], 0.05).unwrap();
+        let a = assemble_with(&pattern, std::slice::from_ref(&chain), 0.05).unwrap();
         let s = &a.seams[0];
         // 8 gaps each side: 9 pairs, the shared corner of b's edges once.
         assert_eq!(s.pairs.len(), 9);

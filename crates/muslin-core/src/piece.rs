@@ -256,7 +256,7 @@ impl Wrap {
     pub fn apply(&self, placement: &Placement, p: DVec3) -> DVec3 {
         let normal = placement.rotation * DVec3::Z;
         let n = DVec3::new(normal.x, 0.0, normal.z);
-        if n.length_squared() < 1e-12 || !(self.radius > 0.0) {
+        if n.length_squared() < 1e-12 || self.radius.is_nan() || self.radius <= 0.0 {
             return p; // a horizontal piece: nothing to bend round a vertical axis
         }
         let n = n.normalize();

@@ -218,7 +218,7 @@ pub fn body_levels(body: &TriMesh) -> Result<BodyLevels, PlacementError> {
         lo = lo.min(p.y);
         hi = hi.max(p.y);
     }
-    if !(hi > lo) {
+    if hi.is_nan() || lo.is_nan() || hi <= lo {
         return Err(PlacementError::EmptyBody);
     }
     const BINS: usize = 100;
