@@ -403,7 +403,10 @@ fn face_list_messy_but_usable_is_read_and_reported() {
 #[test]
 fn scene_empty_file() {
     let m = scene_error("empty.toml", "");
-    assert_eq!(m, "expected at least one [[piece]] of fabric, found none");
+    assert_eq!(
+        m,
+        "expected at least one [[piece]] or [[pattern]] of fabric, found none"
+    );
 }
 
 #[test]

@@ -241,3 +241,24 @@ fn pattern_table_errors_name_the_panel_and_line() {
         "{e}"
     );
 }
+
+#[test]
+fn dress_form_measurements_size_the_form_and_bad_ones_are_errors() {
+    use muslin_core::shapes::girth_at;
+    let scene = |m: &str| {
+        format!("[[object]]\nbuiltin = \"dress_form\"\nmeasurements = {{ {m} }}\n\n[[piece]]\nrectangle = [0.2, 0.2]\nspacing = 0.05\nposition = [0.0, 2.0, 0.0]\n")
+    };
+    let s = parse(&scene("waist = 0.788, waist_height = 1.075")).unwrap();
+    let form = &s.builder.objects[0].1;
+    let g = girth_at(form, 1.075);
+    assert!((g - 0.788).abs() < 0.01, "waist girth {g}");
+    let e = parse(&scene("waist = 1.2")).unwrap_err();
+    assert!(
+        e.starts_with("scene.toml:1: object[0]") && e.contains("smaller than the bust"),
+        "{e}"
+    );
+    let e = parse(&scene("standard = \"EU99\"")).unwrap_err();
+    assert!(e.contains("EU34, EU36"), "{e}");
+    let e = parse(&scene("hip = -1")).unwrap_err();
+    assert!(e.contains("measurements.hip must be from"), "{e}");
+}

@@ -135,3 +135,73 @@ fn a_pattern_without_placement_is_refused_by_name() {
         "{err}"
     );
 }
+
+#[test]
+fn a_pattern_with_stitches_but_no_placement_is_placed_round_the_body() {
+    use muslin_core::pattern::{Edge, EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::shapes::{dress_form, DressFormMeasurements};
+    use muslin_core::DVec2;
+    let square = |name: &str| {
+        let p = [(0.0, 0.0), (0.4, 0.0), (0.4, 0.5), (0.0, 0.5)].map(|(x, y)| DVec2::new(x, y));
+        Panel::new(
+            name,
+            (0..4)
+                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
+                .collect(),
+        )
+    };
+    // A tube: the front's right side to the back's left, and back again.
+    let stitch = |name: &str, a: (usize, usize), b: (usize, usize)| Stitch {
+        name: name.into(),
+        a: EdgeRef {
+            panel: a.0,
+            edge: a.1,
+        },
+        b: EdgeRef {
+            panel: b.0,
+            edge: b.1,
+        },
+        right_wrong: false,
+    };
+    let pattern = Pattern {
+        name: "tube".into(),
+        panels: vec![square("skirt_front"), square("skirt_back")],
+        stitches: vec![
+            stitch("left", (0, 1), (1, 3)),
+            stitch("right", (1, 1), (0, 3)),
+        ],
+        ..Pattern::default()
+    };
+    let form = dress_form(&DressFormMeasurements::default(), 2400);
+    let options = SewOptions {
+        spacing: 0.04,
+        self_collision: None,
+        ..SewOptions::default()
+    };
+    let scene = sew_scene(
+        &pattern,
+        std::path::Path::new("tube.json"),
+        "form",
+        form,
+        None,
+        &options,
+    )
+    .unwrap();
+    let sim = scene.simulation(scene.builder.build().unwrap());
+    assert_eq!(sim.penetrations(), 0);
+    assert_eq!(sim.self_intersections(), 0);
+    // Front in front (+Z), back behind.
+    for piece in &sim.model.pieces {
+        let z: f64 = sim.state.positions[piece.particles.clone()]
+            .iter()
+            .map(|p| p.z)
+            .sum::<f64>()
+            / piece.particles.len() as f64;
+        let front = piece.name == "skirt_front";
+        assert!(
+            if front { z > 0.05 } else { z < -0.05 },
+            "{}: z {z}",
+            piece.name
+        );
+    }
+}

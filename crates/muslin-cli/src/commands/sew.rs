@@ -14,8 +14,10 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args)]
 pub struct SewArgs {
     /// The pattern: GarmentCode specification (.json); SVG and DXF-AAMA
-    /// patterns need their placement given in a scene file. A folder: every
-    /// pattern under it, each into OUT/<name>/, with OUT/batch.json.
+    /// patterns have no seams: name them in a scene file and use `muslin
+    /// run`. Panels without a placement are placed round the body. A
+    /// folder: every pattern under it, each into OUT/<name>/, with
+    /// OUT/batch.json.
     pub pattern: PathBuf,
     /// The body (.obj, .stl, .ply, .faces/.fl/.txt).
     #[arg(long, value_name = "MESH")]
