@@ -491,21 +491,8 @@ pub(crate) fn add_patterns(
         )
         .map_err(|e| err(format!("automatic placement: {e}")))?;
     }
-    let offset = builder.pieces.len();
     let spans = entries.iter().map(|e| e.span.clone()).collect();
-    builder.pieces.extend(assembly.pieces);
-    builder
-        .seams
-        .extend(assembly.seams.into_iter().map(|mut s| {
-            for pair in &mut s.pairs {
-                for p in pair.iter_mut() {
-                    p.piece += offset;
-                }
-            }
-            s
-        }));
-    // As `muslin sew`: sewing moves pieces further per step.
-    builder.travel_hint = builder.travel_hint.max(0.05);
+    crate::sew::add_assembly(builder, assembly);
     Ok(spans)
 }
 

@@ -111,6 +111,25 @@ pub fn placed_assembly(
     Ok(assembly)
 }
 
+/// Adds `assembly`'s pieces after the builder's own, with its seams
+/// renumbered to them, and the travel hint of a sewing run (sewing moves
+/// pieces further per step).
+pub fn add_assembly(builder: &mut ModelBuilder, assembly: Assembly) {
+    let offset = builder.pieces.len();
+    builder.pieces.extend(assembly.pieces);
+    builder
+        .seams
+        .extend(assembly.seams.into_iter().map(|mut s| {
+            for pair in &mut s.pairs {
+                for p in pair.iter_mut() {
+                    p.piece += offset;
+                }
+            }
+            s
+        }));
+    builder.travel_hint = builder.travel_hint.max(0.05);
+}
+
 /// The pattern on `body` (named `body_name`), as a scene ready to run.
 pub fn sew_scene(
     pattern: &Pattern,
@@ -122,9 +141,7 @@ pub fn sew_scene(
 ) -> Result<BuiltScene, FormatError> {
     let assembly = placed_assembly(pattern, pattern_path, options.spacing, Some(&body))?;
     let mut builder = ModelBuilder::new(options.fabric.clone()).object(body_name, body);
-    builder.pieces = assembly.pieces;
-    builder.seams = assembly.seams;
-    builder.travel_hint = 0.05;
+    add_assembly(&mut builder, assembly);
     builder.self_collision = options.self_collision;
     Ok(BuiltScene {
         name: pattern.name.clone(),

@@ -14,7 +14,7 @@ use muslin_core::solver::Integrator;
 use muslin_core::{Contour, ModelBuilder, Piece, Pins, Placement, SettleCriterion, TriMesh};
 use muslin_formats::scene::{DEFAULT_IMPLICIT_DT, DEFAULT_MAX_STEPS};
 use muslin_formats::scenes::{self, BuiltScene, StepPlan};
-use muslin_formats::sew::{placed_assembly, sew_scene, SewOptions};
+use muslin_formats::sew::{add_assembly, placed_assembly, sew_scene, SewOptions};
 use muslin_formats::{read_pattern, read_solid, ImportOptions, LengthUnit, UpAxis};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -469,7 +469,6 @@ impl PyScene {
         let body = self.scene.builder.objects.first().map(|(_, mesh)| mesh);
         let assembly = placed_assembly(&pattern, &path, spacing, body).map_err(errors::input)?;
         let builder = &mut self.scene.builder;
-        let offset = builder.pieces.len();
         for piece in &assembly.pieces {
             if builder.pieces.iter().any(|p| p.name == piece.name) {
                 return Err(errors::scene(format!(
@@ -479,19 +478,7 @@ impl PyScene {
             }
         }
         let names = assembly.pieces.iter().map(|p| p.name.clone()).collect();
-        builder.pieces.extend(assembly.pieces);
-        builder
-            .seams
-            .extend(assembly.seams.into_iter().map(|mut s| {
-                for pair in &mut s.pairs {
-                    for p in pair.iter_mut() {
-                        p.piece += offset;
-                    }
-                }
-                s
-            }));
-        // As `muslin sew`: sewing moves pieces further per step.
-        builder.travel_hint = builder.travel_hint.max(0.05);
+        add_assembly(builder, assembly);
         Ok(names)
     }
 
