@@ -96,35 +96,52 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
     assert_eq!(r.self_intersections, 0);
     assert_eq!(r.penetrations, 0);
     let th = sim.model.fabric.thickness;
-    // Over the box top, each top particle stays above the bottom layer: at
-    // least the thickness above the bottom piece's nearest particle.
-    let ranges: Vec<_> = sim
-        .model
-        .pieces
-        .iter()
-        .map(|p| p.particles.clone())
-        .collect();
+    // Over the box top, each top particle stays above the bottom layer: its
+    // height over the bottom surface (the bottom triangle under it,
+    // interpolated) is positive, and the layers are held about a thickness
+    // apart (at least half of it: a step may end inside the layer).
+    let ranges = &sim.model.pieces;
     let x = &sim.state.positions;
-    for i in ranges[1].clone() {
+    let bottom: Vec<[DVec3; 3]> = sim.model.triangles[ranges[0].triangles.clone()]
+        .iter()
+        .map(|t| t.map(|i| x[i as usize]))
+        .collect();
+    let height_over_bottom = |p: DVec3| -> Option<f64> {
+        bottom.iter().find_map(|[a, b, c]| {
+            // Barycentric coordinates of p in the triangle's xz projection.
+            let (ab, ac, ap) = (*b - *a, *c - *a, p - *a);
+            let det = ab.x * ac.z - ab.z * ac.x;
+            if det.abs() < 1e-12 {
+                return None;
+            }
+            let v = (ap.x * ac.z - ap.z * ac.x) / det;
+            let w = (ab.x * ap.z - ab.z * ap.x) / det;
+            (v >= 0.0 && w >= 0.0 && v + w <= 1.0).then(|| p.y - (a.y + v * ab.y + w * ac.y))
+        })
+    };
+    let mut checked = 0;
+    let mut lowest = f64::INFINITY;
+    for i in ranges[1].particles.clone() {
         let p = x[i];
         if p.x.abs() > 0.12 || p.z.abs() > 0.12 {
             continue;
         }
-        let below = ranges[0]
-            .clone()
-            .map(|j| x[j])
-            .min_by(|a, b| {
-                let d = |q: DVec3| (q.x - p.x).powi(2) + (q.z - p.z).powi(2);
-                d(*a).total_cmp(&d(*b))
-            })
-            .unwrap();
-        assert!(
-            p.y - below.y > 0.9 * th,
-            "top particle {i} is {:.2} mm above the bottom layer (thickness {:.1} mm)",
-            (p.y - below.y) * 1e3,
-            th * 1e3
-        );
+        let gap = height_over_bottom(p).expect("the bottom layer covers the box top");
+        lowest = lowest.min(gap);
+        checked += 1;
     }
+    println!(
+        "{checked} top particles over the box top, lowest {:.2} mm over the bottom layer (thickness {:.1} mm)",
+        lowest * 1e3,
+        th * 1e3
+    );
+    assert!(checked > 100);
+    assert!(
+        lowest > 0.5 * th,
+        "a top particle is {:.2} mm over the bottom layer (thickness {:.1} mm)",
+        lowest * 1e3,
+        th * 1e3
+    );
 }
 
 #[test]
