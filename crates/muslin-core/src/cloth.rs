@@ -506,7 +506,8 @@ fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4]
 
 /// Runs the stage on the step just proposed: `state.positions_prev` → `state.positions`.
 /// `recheck(i, x)` re-runs the object collision of particle i for a moved
-/// end position and returns the corrected one.
+/// end position and returns the corrected one, or None when that is inside
+/// an object (the push is then undone).
 pub fn push(
     model: &Model,
     x0: &[DVec3],
@@ -514,7 +515,7 @@ pub fn push(
     v: &mut [DVec3],
     resting: &[bool],
     scratch: &mut ClothScratch,
-    recheck: impl Fn(usize, DVec3) -> DVec3 + Sync,
+    recheck: impl Fn(usize, DVec3) -> Option<DVec3> + Sync,
 ) -> ClothStepReport {
     let Some(cloth) = &model.self_collision else {
         return ClothStepReport::default();
@@ -617,7 +618,7 @@ pub fn push(
         .with_min_len(4096)
         .for_each(|(i, (x, before))| {
             if *x != *before {
-                *x = recheck(i, *x);
+                *x = recheck(i, *x).unwrap_or(*before);
             }
         });
 

@@ -186,9 +186,27 @@ pub fn step(
             &mut state.velocities,
             &scratch.resting,
             &mut scratch.cloth,
-            |i, x| match detect_all(model, x0[i], x, thickness, contacts[i]).0 {
-                Some(hit) => corrected_position(model, &hit, x),
-                None => x,
+            |i, x| {
+                let mut x = match detect_all(model, x0[i], x, thickness, contacts[i]).0 {
+                    Some(hit) => corrected_position(model, &hit, x),
+                    None => x,
+                };
+                if model.objects.iter().any(|o| o.contains(x)) {
+                    return None; // undo the push
+                }
+                // Out of every face's thickness shell: the detection misses a
+                // trajectory that starts inside one (seen: a pushed flap on a
+                // box side went through it the next step).
+                for o in &model.objects {
+                    if let Some(q) = o.closest_within(x, thickness) {
+                        let d = x - q;
+                        let len = d.length();
+                        if len > 0.0 && len < thickness {
+                            x = q + d * (thickness / len);
+                        }
+                    }
+                }
+                Some(x)
             },
         );
         cloth::fail_safe(
@@ -393,8 +411,45 @@ fn collide(
             1usize
         })
         .sum::<usize>();
+    // Fail-safe: a particle near a closed object's surface that ends the
+    // step inside it, having started outside, stays at its start. The
+    // trajectory tests should have stopped it; seen once, on the demo's
+    // skirt sliding round the form's side, where an implicit substep ended
+    // a particle a thickness inside the surface (and the next steps then
+    // kept it on that side). Only particles within twice the thickness of a
+    // face are tested (`safe` is the clearance bound of the detection): one
+    // farther inside did not cross the surface in this step without a hit.
+    let restored = if model.objects.iter().any(|o| o.closed) {
+        state
+            .positions
+            .par_iter_mut()
+            .zip(state.velocities.par_iter_mut())
+            .zip(state.contacts.par_iter_mut())
+            .zip(scratch.safe.par_iter())
+            .enumerate()
+            .with_min_len(job_len(n))
+            .map(|(i, (((x, v), contact), &safe))| {
+                let p0 = state.positions_prev[i];
+                let near = contact.is_some() || safe < thickness;
+                if model.inverse_mass[i] == 0.0 || !near || *x == p0 {
+                    return 0usize;
+                }
+                let inside = |p: DVec3| model.objects.iter().any(|o| o.contains(p));
+                if inside(*x) && !inside(p0) {
+                    *x = p0;
+                    *v = DVec3::ZERO;
+                    *contact = None;
+                    1
+                } else {
+                    0
+                }
+            })
+            .sum::<usize>()
+    } else {
+        0
+    };
     report.stages[3] = t3.elapsed().as_secs_f64();
-    report.corrected = corrected;
+    report.corrected = corrected + restored;
 }
 
 /// The step's statistics, and the clock.
