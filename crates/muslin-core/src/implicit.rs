@@ -17,7 +17,7 @@
 //!   below its rest value and the `(w_u·w_v) I` term of shear dropped); the
 //!   dashpots give `D` with the same structure. Stored as three 3×3 blocks
 //!   per triangle and applied element by element: no global matrix.
-//! * Bending: the cotangent-Laplacian energy is quadratic, its Hessian
+//! * Bending: the second-derivative energy is quadratic, its Hessian
 //!   `Σ_k w wᵀ ⊗ I` is exact and constant, applied through the stencils.
 //! * Seams: each pair's Jacobian `J` ([`crate::seam::Seams::pair_force`])
 //!   enters as `[J −J; −J J]`.

@@ -9,6 +9,7 @@ use crate::mesh::TriMesh;
 use crate::piece::{mesh_contour, sample_ring, ContourError, Piece, Pins};
 use crate::seam::{SeamSpec, Seams, Sewing};
 use glam::{DVec2, DVec3};
+use std::f64::consts::SQRT_2;
 use std::ops::Range;
 
 /// Standard gravity [m/s²], along −Y (Y is up).
@@ -41,15 +42,26 @@ impl Membrane {
     }
 }
 
-/// The bending elements: one per interior particle, the squared discrete
-/// mean-curvature normal `E_v = ½ B |Σ_j L_vj x_j|² / A_v` with the cotangent
-/// Laplacian `L` (weights ½(cot α + cot β) per edge; Wardetzky et al. 2007,
-/// "Discrete quadratic curvature energies"), which approaches
-/// `½ B ∫ (κ1 + κ2)² dA` and so `½ B κ²` for a cylindrical bend of
-/// curvature κ, along the warp, the weft or the bias alike (tests/elements.rs).
-/// Its Hessian is constant: a flat rest state costs nothing, and the implicit
-/// solver gets an exact Jacobian. Stored as stencils of (particle, weight)
-/// with the weights already scaled by `√(B / A_v)`.
+/// The bending elements: three per particle, the rest-frame second
+/// derivatives of the embedding, `E_v = ½ B A_v (|x_uu|² + 2|x_uv|² +
+/// |x_vv|²)`, each a linear stencil over the particle's neighbourhood (a
+/// least-squares quadratic fit in the rest plane, see
+/// [`second_derivative_stencils`]). For a bend that keeps lengths, `x_ab`
+/// is the second fundamental form times the normal, so this is the plate
+/// energy `½ B ∫ (κ1² + κ2²) dA` with no coupling between the two
+/// directions (a bending Poisson ratio of 0): `½ B κ²` for a cylindrical
+/// bend along the warp, the weft or the bias alike, and a saddle or a twist
+/// costs as much as its two bends (tests/elements.rs). Particles on a free
+/// edge carry their own stencils (one-sided fits), so a strip is as stiff
+/// at its edges as in its middle. The energy is quadratic with a constant
+/// Hessian: a flat rest state costs nothing, and the implicit solver gets an
+/// exact Jacobian. Stored as stencils of (particle, weight) with the weights
+/// already scaled by `√(B A_v)`.
+///
+/// This replaced the squared cotangent Laplacian `½ B |L x|² / A_v`
+/// (squared mean curvature, interior particles only): it charges nothing
+/// for a saddle, so a cantilever strip curled across its free edges and
+/// read 9–14 % short of its bending length (docs/fabrics.md).
 #[derive(Clone, Debug, Default)]
 pub struct Bending {
     /// `starts[k]..starts[k + 1]` indexes `vertices` and `weights` for stencil k.
@@ -359,13 +371,7 @@ impl ModelBuilder {
                     model.inverse_mass[base as usize + nearest] = 0.0;
                 }
             }
-            add_bending_and_edges(
-                &mut model,
-                &mesh.triangles,
-                &mesh.rest,
-                &mesh.boundary,
-                base,
-            );
+            add_bending_and_edges(&mut model, &mesh.triangles, &mesh.rest, base);
             model.pieces.push(PieceRange {
                 name: piece.name.clone(),
                 particles: base as usize..model.rest.len(),
@@ -467,87 +473,188 @@ fn add_seams(
     Ok(())
 }
 
-fn cot(a: DVec2, b: DVec2) -> f64 {
-    a.dot(b) / a.perp_dot(b).abs().max(1e-300)
-}
-
-/// Bending stencils on the interior particles of one piece, and its edges.
-fn add_bending_and_edges(
-    model: &mut Model,
-    triangles: &[[u32; 3]],
-    rest: &[DVec2],
-    boundary: &[u32],
-    base: u32,
-) {
+/// Edges of one piece (each once) and its bending stencils.
+fn add_bending_and_edges(model: &mut Model, triangles: &[[u32; 3]], rest: &[DVec2], base: u32) {
     let n = rest.len();
-    // Cotangent weights per vertex pair, and the area around each vertex.
-    let mut pairs: Vec<(u32, u32, f64)> = Vec::with_capacity(triangles.len() * 3);
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 3);
     let mut vertex_area = vec![0.0; n];
     for t in triangles {
         let p = t.map(|i| rest[i as usize]);
         let area = 0.5 * (p[1] - p[0]).perp_dot(p[2] - p[0]).abs();
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            let (pa, pb, pc) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
-            // The angle at c faces edge ab.
-            let w = 0.5 * cot(pa - pc, pb - pc);
-            pairs.push((a.min(b), a.max(b), w));
+            pairs.push((a.min(b), a.max(b)));
             vertex_area[a as usize] += area / 3.0;
         }
     }
-    pairs.sort_unstable_by_key(|p| (p.0, p.1));
-    let mut neighbours: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
-    let mut i = 0;
-    while i < pairs.len() {
-        let (a, b) = (pairs[i].0, pairs[i].1);
-        let mut w = 0.0;
-        let mut j = i;
-        while j < pairs.len() && (pairs[j].0, pairs[j].1) == (a, b) {
-            w += pairs[j].2;
-            j += 1;
-        }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &(a, b) in &pairs {
         model.edges.push((
             [a + base, b + base],
             (rest[b as usize] - rest[a as usize]).length(),
         ));
-        neighbours[a as usize].push((b, w));
-        neighbours[b as usize].push((a, w));
-        i = j;
+        ring[a as usize].push(b);
+        ring[b as usize].push(a);
     }
     let bending = model.fabric.bending;
     if bending <= 0.0 {
         return;
-    }
-    let mut on_boundary = vec![false; n];
-    for &b in boundary {
-        on_boundary[b as usize] = true;
     }
     let out = &mut model.bending;
     if out.starts.is_empty() {
         out.starts.push(0);
     }
     for v in 0..n {
-        // A free edge carries no bending moment: boundary particles have no
-        // stencil of their own (they still appear in their neighbours').
-        if on_boundary[v] || vertex_area[v] <= 0.0 {
+        if vertex_area[v] <= 0.0 {
             continue;
         }
-        let scale = (bending / vertex_area[v]).sqrt();
-        let k = out.len() as u32;
-        let mut centre = 0.0;
-        for &(j, w) in &neighbours[v] {
-            if w != 0.0 {
-                out.vertices.push(j + base);
-                out.weights.push(w * scale);
-                out.stencil_of.push(k);
-                centre -= w;
+        let Some((points, [uu, uv, vv])) = second_derivative_stencils(v, rest, &ring) else {
+            continue;
+        };
+        // E_v = ½ B A_v (|x_uu|² + 2|x_uv|² + |x_vv|²).
+        let scale = (bending * vertex_area[v]).sqrt();
+        for (coefficients, factor) in [(uu, scale), (vv, scale), (uv, scale * SQRT_2)] {
+            let k = out.len() as u32;
+            for (&j, &c) in points.iter().zip(&coefficients) {
+                if c != 0.0 {
+                    out.vertices.push(j + base);
+                    out.weights.push(c * factor);
+                    out.stencil_of.push(k);
+                }
+            }
+            out.starts.push(out.vertices.len() as u32);
+        }
+    }
+}
+
+/// The rest-frame second derivatives of particle `v`'s neighbourhood as
+/// linear stencils: `x_uu ≈ Σ_j uu_j x_j` and likewise `x_uv`, `x_vv`, from
+/// a weighted least-squares fit of a quadratic in (u, v) to the particle and
+/// its neighbours (weights `exp(−(d/h)²)`, `h` the mean neighbour distance).
+/// The one-ring is used when it has a spare point and fits well; otherwise
+/// (free edges, sparse rings) the two-ring, then the three-ring. A fit is
+/// good when its coefficients stay small (`Σ_j |c_j| h² ≤`
+/// [`MAX_STENCIL_GAIN`]; 4 for a regular second difference): a ring that
+/// spans too few directions (a sharp corner of a pattern, a sliver at the
+/// contour) fits a quadratic only with huge coefficients of both signs,
+/// stiff enough to stall the solvers. A quadratic field is reproduced
+/// exactly, so linear fields (rest, rigid motions) give zero. Returns the
+/// points and the three coefficient lists, or `None` when no ring fits well
+/// (the tip of a sharp corner, which then carries no bending of its own).
+fn second_derivative_stencils(
+    v: usize,
+    rest: &[DVec2],
+    ring: &[Vec<u32>],
+) -> Option<(Vec<u32>, [Vec<f64>; 3])> {
+    let mut points: Vec<u32> = std::iter::once(v as u32)
+        .chain(ring[v].iter().copied())
+        .collect();
+    for rings in 1..=3 {
+        if rings > 1 {
+            let inner = points.clone();
+            for &j in &inner {
+                points.extend(ring[j as usize].iter().copied());
+            }
+            points.sort_unstable();
+            points.dedup();
+        }
+        if points.len() < 7 {
+            continue;
+        }
+        if let Some((c, gain)) = quadratic_fit(v, &points, rest) {
+            if gain <= MAX_STENCIL_GAIN {
+                return Some((points, c));
             }
         }
-        out.vertices.push(v as u32 + base);
-        out.weights.push(centre * scale);
-        out.stencil_of.push(k);
-        out.starts.push(out.vertices.len() as u32);
     }
+    None
+}
+
+/// Largest `Σ_j |c_j| h²` of a second-derivative stencil
+/// ([`second_derivative_stencils`]).
+pub const MAX_STENCIL_GAIN: f64 = 40.0;
+
+/// Weighted least-squares quadratic fit about `rest[v]` through `points`:
+/// the rows of the fit's pseudo-inverse that give the second derivatives,
+/// and the largest of their `Σ_j |c_j| h²`.
+fn quadratic_fit(v: usize, points: &[u32], rest: &[DVec2]) -> Option<([Vec<f64>; 3], f64)> {
+    let centre = rest[v];
+    let h = points
+        .iter()
+        .map(|&j| (rest[j as usize] - centre).length())
+        .sum::<f64>()
+        / (points.len() - 1).max(1) as f64;
+    if h <= 0.0 {
+        return None;
+    }
+    // Rows a_j = [1, u, v, u²/2, uv, v²/2] in units of h.
+    let rows: Vec<([f64; 6], f64)> = points
+        .iter()
+        .map(|&j| {
+            let d = (rest[j as usize] - centre) / h;
+            let a = [1.0, d.x, d.y, 0.5 * d.x * d.x, d.x * d.y, 0.5 * d.y * d.y];
+            (a, (-d.length_squared()).exp())
+        })
+        .collect();
+    let mut normal = [[0.0; 6]; 6];
+    for (a, w) in &rows {
+        for r in 0..6 {
+            for c in 0..6 {
+                normal[r][c] += w * a[r] * a[c];
+            }
+        }
+    }
+    let inverse = invert6(normal)?;
+    let scale = 1.0 / (h * h);
+    let derivative = |k: usize| -> Vec<f64> {
+        rows.iter()
+            .map(|(a, w)| w * scale * (0..6).map(|c| inverse[k][c] * a[c]).sum::<f64>())
+            .collect()
+    };
+    let c = [derivative(3), derivative(4), derivative(5)];
+    let gain = c
+        .iter()
+        .map(|d| d.iter().map(|x| x.abs()).sum::<f64>() * h * h)
+        .fold(0.0, f64::max);
+    Some((c, gain))
+}
+
+/// Inverse of a symmetric positive semi-definite 6×6 matrix by Gauss–Jordan
+/// elimination with partial pivoting; `None` when a pivot falls below 1e-9
+/// of the largest diagonal entry (the points do not determine a quadratic).
+fn invert6(mut m: [[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
+    let tiny = 1e-9 * (0..6).map(|i| m[i][i]).fold(0.0, f64::max);
+    let mut inv = [[0.0; 6]; 6];
+    for (i, row) in inv.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    for col in 0..6 {
+        let pivot = (col..6).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
+        if m[pivot][col].abs() <= tiny {
+            return None;
+        }
+        m.swap(col, pivot);
+        inv.swap(col, pivot);
+        let p = m[col][col];
+        for c in 0..6 {
+            m[col][c] /= p;
+            inv[col][c] /= p;
+        }
+        for r in 0..6 {
+            if r != col {
+                let f = m[r][col];
+                if f != 0.0 {
+                    for c in 0..6 {
+                        m[r][c] -= f * m[col][c];
+                        inv[r][c] -= f * inv[col][c];
+                    }
+                }
+            }
+        }
+    }
+    Some(inv)
 }
 
 /// Per particle, what to sum in the force gather, in a fixed order (the

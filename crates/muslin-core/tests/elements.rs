@@ -37,10 +37,8 @@ fn bending_energy_of_a_cylinder_matches_half_b_kappa_squared() {
                     DVec3::new(radius * a.sin(), across, radius * a.cos())
                 })
                 .collect();
-            // Boundary particles carry no bending stencil (a free edge has no
-            // moment): the stencils cover the sheet less half a spacing all round.
-            let covered = (0.4 - spacing) * (0.4 - spacing);
-            let expected = 0.5 * fabric.bending / (radius * radius) * covered;
+            // Every particle carries stencils, free edges too: the whole sheet.
+            let expected = 0.5 * fabric.bending / (radius * radius) * 0.16;
             let e = bending_energy(&model, &rolled);
             let rel = (e - expected).abs() / expected;
             assert!(
@@ -50,6 +48,151 @@ fn bending_energy_of_a_cylinder_matches_half_b_kappa_squared() {
         }
         assert!(bending_energy(&model, &model.initial_positions) < 1e-20);
     }
+}
+
+/// A bend that is not cylindrical costs the sum of its two bends (bending
+/// Poisson ratio 0, as fabrics: warp and weft yarns bend independently): a
+/// saddle `z = κ(u² − v²)/2` and a twist `z = κuv` both have
+/// `κ1² + κ2² = 2κ²`, so `E = B κ² A`. The squared mean curvature that this
+/// energy replaced charged nothing for either.
+#[test]
+fn saddle_and_twist_cost_their_two_principal_bends() {
+    let fabric = Fabric {
+        bending: 1e-5,
+        ..Fabric::default()
+    };
+    let kappa = 0.5; // small: z stays shallow, so the surface keeps its lengths.
+    for spacing in [0.02, 0.01] {
+        let model = sheet(0.4, spacing, fabric.clone());
+        let centre = DVec2::splat(0.2);
+        let shapes: [(&str, fn(DVec2, f64) -> f64); 2] = [
+            ("saddle", |d, k| 0.5 * k * (d.x * d.x - d.y * d.y)),
+            ("twist", |d, k| k * d.x * d.y),
+        ];
+        for (name, z) in shapes {
+            let bent: Vec<DVec3> = model
+                .rest
+                .iter()
+                .map(|&p| {
+                    let d = p - centre;
+                    DVec3::new(d.x, d.y, z(d, kappa))
+                })
+                .collect();
+            let expected = fabric.bending * kappa * kappa * 0.16;
+            let e = bending_energy(&model, &bent);
+            assert!(
+                (e / expected - 1.0).abs() < 0.03,
+                "spacing {spacing}, {name}: E = {e:.4e}, expected {expected:.4e}"
+            );
+        }
+    }
+}
+
+/// No wrinkle is free: apart from the flat shapes (z = a + bu + cv: moved
+/// or tilted), every out-of-plane shape costs bending energy, so the
+/// stencils have no zero-energy mode for a drape to fall into. The lowest
+/// eigenvalue of the bending Hessian on the other shapes is of the order of
+/// a smooth bowl's Rayleigh quotient, not near zero.
+#[test]
+fn bending_has_no_zero_energy_wrinkle() {
+    let model = sheet(
+        0.1,
+        0.01,
+        Fabric {
+            bending: 1.0,
+            ..Fabric::default()
+        },
+    );
+    let n = model.particle_count();
+    let b = &model.bending;
+    let mut k = vec![vec![0.0; n]; n];
+    for s in 0..b.len() {
+        let range = b.starts[s] as usize..b.starts[s + 1] as usize;
+        for i in range.clone() {
+            for j in range.clone() {
+                k[b.vertices[i] as usize][b.vertices[j] as usize] += b.weights[i] * b.weights[j];
+            }
+        }
+    }
+    // The flat modes, orthonormal; lifted out of the way by `lift`.
+    let mut flat: Vec<Vec<f64>> = vec![
+        vec![1.0; n],
+        model.rest.iter().map(|p| p.x).collect(),
+        model.rest.iter().map(|p| p.y).collect(),
+    ];
+    let orthonormal = |basis: &mut Vec<Vec<f64>>, x: &mut Vec<f64>| {
+        for q in basis.iter() {
+            let d: f64 = x.iter().zip(q).map(|(a, b)| a * b).sum();
+            x.iter_mut().zip(q).for_each(|(a, b)| *a -= d * b);
+        }
+        let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        x.iter_mut().for_each(|v| *v /= norm);
+    };
+    let mut basis = Vec::new();
+    for mut f in flat.drain(..) {
+        orthonormal(&mut basis, &mut f);
+        basis.push(f);
+    }
+    let quotient = |x: &[f64]| -> f64 {
+        let kx: f64 = (0..n)
+            .map(|i| x[i] * (0..n).map(|j| k[i][j] * x[j]).sum::<f64>())
+            .sum();
+        kx / x.iter().map(|v| v * v).sum::<f64>()
+    };
+    let mut bowl: Vec<f64> = model
+        .rest
+        .iter()
+        .map(|p| (p.x - 0.05).powi(2) + (p.y - 0.05).powi(2))
+        .collect();
+    orthonormal(&mut basis, &mut bowl);
+    let smooth = quotient(&bowl);
+    let lift = 10.0 * smooth;
+    let mut m = k.clone();
+    for q in &basis {
+        for i in 0..n {
+            for j in 0..n {
+                m[i][j] += lift * q[i] * q[j];
+            }
+        }
+    }
+    // Cholesky of M, then inverse iteration for its smallest eigenvalue.
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s: f64 = m[i][j] - (0..j).map(|c| l[i][c] * l[j][c]).sum::<f64>();
+            if i == j {
+                assert!(s > 0.0, "bending Hessian not positive on the wrinkles");
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    let solve = |rhs: &[f64]| -> Vec<f64> {
+        let mut y = vec![0.0; n];
+        for i in 0..n {
+            y[i] = (rhs[i] - (0..i).map(|c| l[i][c] * y[c]).sum::<f64>()) / l[i][i];
+        }
+        for i in (0..n).rev() {
+            y[i] = (y[i] - (i + 1..n).map(|c| l[c][i] * y[c]).sum::<f64>()) / l[i][i];
+        }
+        y
+    };
+    let mut x: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+    let mut lowest = 0.0;
+    for _ in 0..200 {
+        let y = solve(&x);
+        let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+        x = y.iter().map(|v| v / norm).collect();
+        lowest = quotient(&x)
+            + lift
+                * basis
+                    .iter()
+                    .map(|q| q.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>().powi(2))
+                    .sum::<f64>();
+    }
+    println!("lowest wrinkle eigenvalue {lowest:.4e}, smooth bowl {smooth:.4e}");
+    assert!(lowest > 0.05 * smooth, "{lowest:e} vs bowl {smooth:e}");
 }
 
 #[test]
