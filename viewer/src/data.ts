@@ -52,13 +52,13 @@ export interface RunData {
   report: Record<string, unknown>;
 }
 
-/** The bytes of a base64 string (through fetch of a data: URL: fast for large data). */
-async function base64Response(b64: string): Promise<Response> {
-  return fetch("data:application/octet-stream;base64," + b64);
-}
-
+/** The bytes of a base64 string: `Uint8Array.fromBase64` where the browser
+ * has it (Chromium 140+, Firefox 133+, Safari 18.2+), else through fetch of
+ * a data: URL (slower, still native). */
 export async function bytes(b64: string): Promise<ArrayBuffer> {
-  return (await base64Response(b64)).arrayBuffer();
+  const fromBase64 = (Uint8Array as unknown as { fromBase64?: (s: string) => Uint8Array }).fromBase64;
+  if (typeof fromBase64 === "function") return fromBase64(b64).buffer as ArrayBuffer;
+  return (await fetch("data:application/octet-stream;base64," + b64)).arrayBuffer();
 }
 
 export async function float32(b64: string): Promise<Float32Array> {
@@ -80,23 +80,71 @@ export interface Frames {
   q: Uint16Array;
 }
 
+/** Base64 → inflate → undo the zigzag deltas: q of every frame. Self-contained
+ * (only globals), as its source is also the body of the decoding worker. */
+async function decodeQuantised(b64: string, particles: number, count: number): Promise<Uint16Array> {
+  const fromBase64 = (Uint8Array as unknown as { fromBase64?: (s: string) => Uint8Array<ArrayBuffer> }).fromBase64;
+  const deflated: BodyInit =
+    typeof fromBase64 === "function" ? fromBase64(b64) : await (await fetch("data:application/octet-stream;base64," + b64)).blob();
+  const body = new Response(deflated).body;
+  if (!body) throw new Error("frames: empty data");
+  const raw = new Uint8Array(await new Response(body.pipeThrough(new DecompressionStream("deflate"))).arrayBuffer());
+  const per = 3 * particles;
+  const total = per * count;
+  if (raw.length !== 2 * total) throw new Error(`frames: expected ${2 * total} bytes, found ${raw.length}`);
+  const q = new Uint16Array(total);
+  // Frame 0 is its own delta; each later one adds to the previous frame
+  // (Uint16Array stores wrap, as the writer's wrapping_sub).
+  for (let k = 0; k < per; k++) {
+    const z = raw[k] | (raw[total + k] << 8);
+    q[k] = (z >>> 1) ^ -(z & 1);
+  }
+  for (let k = per; k < total; k++) {
+    const z = raw[k] | (raw[total + k] << 8);
+    q[k] = q[k - per] + ((z >>> 1) ^ -(z & 1));
+  }
+  return q;
+}
+
+/** Decodes in a worker (off the main thread, which meanwhile builds and
+ * draws the final state); here where no worker can be started. */
+function decodeInWorker(f: FramesData): Promise<Uint16Array> {
+  const source =
+    `const decode = ${decodeQuantised.toString()};\n` +
+    `onmessage = async (e) => { try { const q = await decode(e.data.data, e.data.particles, e.data.count); postMessage({ q }, [q.buffer]); }` +
+    ` catch (err) { postMessage({ error: String(err && err.message || err) }); } };`;
+  const url = URL.createObjectURL(new Blob([source], { type: "text/javascript" }));
+  return new Promise<Uint16Array>((resolve, reject) => {
+    let worker: Worker;
+    try {
+      worker = new Worker(url);
+    } catch {
+      URL.revokeObjectURL(url);
+      reject(new Error("no worker"));
+      return;
+    }
+    const done = () => { worker.terminate(); URL.revokeObjectURL(url); };
+    worker.onmessage = (e: MessageEvent<{ q?: Uint16Array; error?: string }>) => {
+      done();
+      if (e.data.q) resolve(e.data.q);
+      else reject(new Error(e.data.error ?? "frames: the decoding worker failed"));
+    };
+    worker.onerror = (e) => { e.preventDefault(); done(); reject(new Error("no worker")); };
+    worker.postMessage({ data: f.data, particles: f.particles, count: f.count });
+  });
+}
+
 export async function decodeFrames(f: FramesData): Promise<Frames> {
   if (f.encoding !== "u16-zigzag-delta-planes-zlib") {
     throw new Error(`unknown frame encoding ${f.encoding}`);
   }
-  const body = (await base64Response(f.data)).body;
-  if (!body) throw new Error("frames: empty data");
-  const raw = new Uint8Array(await new Response(body.pipeThrough(new DecompressionStream("deflate"))).arrayBuffer());
-  const per = 3 * f.particles;
-  const total = per * f.count;
-  if (raw.length !== 2 * total) {
-    throw new Error(`frames: expected ${2 * total} bytes, found ${raw.length}`);
-  }
-  const q = new Uint16Array(total);
-  for (let k = 0; k < total; k++) {
-    const z = raw[k] | (raw[total + k] << 8);
-    const d = (z >>> 1) ^ -(z & 1);
-    q[k] = k < per ? d : q[k - per] + d;
+  let q: Uint16Array;
+  try {
+    q = await decodeInWorker(f);
+  } catch (e) {
+    // A worker that could not start (or failed to load); decoding errors are the data's.
+    if (!(e instanceof Error && e.message === "no worker")) throw e;
+    q = await decodeQuantised(f.data, f.particles, f.count);
   }
   return { count: f.count, particles: f.particles, steps: f.steps, times: f.times_s, origin: f.origin, quantum: f.quantum, q };
 }

@@ -19,6 +19,8 @@ declare global {
     muslinReady?: boolean;
     /** Milliseconds from navigation start to the first rendered scene. */
     muslinLoadMs?: number;
+    /** Milliseconds from navigation start to the recorded frames decoded (playable). */
+    muslinFramesMs?: number;
   }
 }
 
@@ -56,17 +58,20 @@ async function main(): Promise<void> {
     window.muslinReady = true;
     return;
   }
+  // The frames (the bulk of a large run) are decoded in a worker while this
+  // thread builds and draws the final state; the timeline waits for them.
+  const framesLoading: Promise<Frames> | null = data.frames ? decodeFrames(data.frames) : null;
+  let frames: Frames | null = null;
   const [finalPositions, triangles] = await Promise.all([float32(data.cloth.positions), uint32(data.cloth.triangles)]);
   const restEdges = data.cloth.rest_edges ? await float32(data.cloth.rest_edges) : null;
   const pressure = data.cloth.contact_pressure ? await float32(data.cloth.contact_pressure) : null;
-  const frames: Frames | null = data.frames ? await decodeFrames(data.frames) : null;
   const n = finalPositions.length / 3;
   const t = triangles.length / 3;
 
   // Timeline: the recorded frames, then the final state.
   const report = data.report ?? {};
   const finalStep = typeof report.steps === "number" ? report.steps : null;
-  const frameCount = (frames?.count ?? 0) + 1;
+  const frameCount = (data.frames?.count ?? 0) + 1;
   const isFinal = (i: number) => i === frameCount - 1;
 
   // --- scene -------------------------------------------------------------
@@ -100,75 +105,115 @@ async function main(): Promise<void> {
     scene.add(body);
   }
 
-  // The garment: unindexed, so every face has its own colour; normals are
-  // smooth (area-weighted vertex normals, then spread to the corners).
-  const current = new Float32Array(finalPositions);
+  // The garment: indexed, a vertex per particle, so a frame uploads 2 × 3N
+  // floats (positions, smooth area-weighted normals). Colours stay one per
+  // face: a `flat` varying takes the face's last (provoking) vertex, so
+  // each face is given a last vertex of its own, one of its particles not
+  // yet taken by another face, else a copy of a particle (appended after
+  // the N particles, moved with it).
+  const index = new Uint32Array(3 * t);
+  const lastVertex = new Uint32Array(t);
+  const taken = new Uint8Array(n);
+  const copies: number[] = [];
+  for (let f = 0; f < t; f++) {
+    const a = triangles[3 * f], b = triangles[3 * f + 1], c = triangles[3 * f + 2];
+    let order: [number, number, number];
+    if (!taken[c]) order = [a, b, c];
+    else if (!taken[a]) order = [b, c, a];
+    else if (!taken[b]) order = [c, a, b];
+    else {
+      copies.push(c);
+      order = [a, b, n + copies.length - 1];
+    }
+    if (order[2] < n) taken[order[2]] = 1;
+    index.set(order, 3 * f);
+    lastVertex[f] = order[2];
+  }
+  const copyOf = Uint32Array.from(copies);
+  const m = n + copyOf.length;
+  const vertexPositions = new Float32Array(3 * m);
+  const vertexNormals = new Float32Array(3 * m);
+  const vertexColors = new Float32Array(3 * m);
+  /** Positions of the particles (the first 3N floats of the vertex positions). */
+  const current = vertexPositions.subarray(0, 3 * n);
+  current.set(finalPositions);
   const clothGeometry = new THREE.BufferGeometry();
-  const cornerPositions = new Float32Array(9 * t);
-  const cornerNormals = new Float32Array(9 * t);
-  const cornerColors = new Float32Array(9 * t);
-  const vertexNormals = new Float32Array(3 * n);
-  const positionAttr = new THREE.BufferAttribute(cornerPositions, 3);
-  const normalAttr = new THREE.BufferAttribute(cornerNormals, 3);
-  const colorAttr = new THREE.BufferAttribute(cornerColors, 3);
+  const positionAttr = new THREE.BufferAttribute(vertexPositions, 3);
+  const normalAttr = new THREE.BufferAttribute(vertexNormals, 3);
+  const colorAttr = new THREE.BufferAttribute(vertexColors, 3);
   for (const a of [positionAttr, normalAttr, colorAttr]) a.setUsage(THREE.DynamicDrawUsage);
   clothGeometry.setAttribute("position", positionAttr);
   clothGeometry.setAttribute("normal", normalAttr);
   clothGeometry.setAttribute("color", colorAttr);
-  const cloth = new THREE.Mesh(
-    clothGeometry,
-    new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.DoubleSide }),
-  );
+  clothGeometry.setIndex(new THREE.BufferAttribute(index, 1));
+  const clothMaterial = new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.DoubleSide });
+  clothMaterial.onBeforeCompile = (shader) => {
+    const flat = "#ifdef USE_COLOR\nflat varying vec3 vColor;\n#endif";
+    shader.vertexShader = shader.vertexShader.replace("#include <color_pars_vertex>", flat);
+    shader.fragmentShader = shader.fragmentShader.replace("#include <color_pars_fragment>", flat);
+  };
+  clothMaterial.customProgramCacheKey = () => "muslin-flat-face-colours";
+  const cloth = new THREE.Mesh(clothGeometry, clothMaterial);
   cloth.frustumCulled = false;
   scene.add(cloth);
-  for (let k = 0; k < 3 * n; k += 3) bounds.expandByPoint(new THREE.Vector3(current[k], current[k + 1], current[k + 2]));
+  for (let k = 0; k < 3 * n; k += 3) {
+    bounds.min.set(Math.min(bounds.min.x, current[k]), Math.min(bounds.min.y, current[k + 1]), Math.min(bounds.min.z, current[k + 2]));
+    bounds.max.set(Math.max(bounds.max.x, current[k]), Math.max(bounds.max.y, current[k + 1]), Math.max(bounds.max.z, current[k + 2]));
+  }
 
+  // Seams with particle pairs are drawn as lines, moved with the frames.
   const seams: Seam[] = Array.isArray(data.seams) ? data.seams : [];
   const seamLines = new THREE.Group();
   scene.add(seamLines);
-  function buildSeamLines(): void {
-    seamLines.clear();
-    for (const seam of seams) {
-      if (!seam.particles || seam.particles.length < 2) continue;
-      const pts = new Float32Array(seam.particles.length * 3);
-      seam.particles.forEach((p, i) => pts.set(current.subarray(3 * p, 3 * p + 3), 3 * i));
-      const g = new THREE.BufferGeometry();
-      g.setAttribute("position", new THREE.BufferAttribute(pts, 3));
-      const color = seam.closed === false ? SEAM_OPEN : SEAM_CLOSED;
-      seamLines.add(new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color, depthTest: false })));
+  for (const seam of seams) {
+    if (!seam.particles || seam.particles.length < 2) continue;
+    const g = new THREE.BufferGeometry();
+    const attr = new THREE.BufferAttribute(new Float32Array(seam.particles.length * 3), 3);
+    attr.setUsage(THREE.DynamicDrawUsage);
+    g.setAttribute("position", attr);
+    const color = seam.closed === false ? SEAM_OPEN : SEAM_CLOSED;
+    const lines = new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color, depthTest: false }));
+    lines.frustumCulled = false;
+    lines.userData.particles = seam.particles;
+    seamLines.add(lines);
+  }
+  function updateSeamLines(): void {
+    for (const child of seamLines.children) {
+      const attr = (child as THREE.LineSegments).geometry.getAttribute("position") as THREE.BufferAttribute;
+      const pts = attr.array as Float32Array;
+      (child.userData.particles as number[]).forEach((p, i) => pts.set(current.subarray(3 * p, 3 * p + 3), 3 * i));
+      attr.needsUpdate = true;
     }
   }
 
   function updateGeometry(): void {
-    vertexNormals.fill(0);
-    const p = current;
-    for (let f = 0; f < t; f++) {
-      const a = 3 * triangles[3 * f], b = 3 * triangles[3 * f + 1], c = 3 * triangles[3 * f + 2];
+    const p = vertexPositions;
+    const nrm = vertexNormals;
+    nrm.fill(0, 0, 3 * n);
+    for (let f = 0; f < 3 * t; f += 3) {
+      const a = 3 * triangles[f], b = 3 * triangles[f + 1], c = 3 * triangles[f + 2];
       const ux = p[b] - p[a], uy = p[b + 1] - p[a + 1], uz = p[b + 2] - p[a + 2];
       const vx = p[c] - p[a], vy = p[c + 1] - p[a + 1], vz = p[c + 2] - p[a + 2];
       const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
-      vertexNormals[a] += nx; vertexNormals[a + 1] += ny; vertexNormals[a + 2] += nz;
-      vertexNormals[b] += nx; vertexNormals[b + 1] += ny; vertexNormals[b + 2] += nz;
-      vertexNormals[c] += nx; vertexNormals[c + 1] += ny; vertexNormals[c + 2] += nz;
+      nrm[a] += nx; nrm[a + 1] += ny; nrm[a + 2] += nz;
+      nrm[b] += nx; nrm[b + 1] += ny; nrm[b + 2] += nz;
+      nrm[c] += nx; nrm[c + 1] += ny; nrm[c + 2] += nz;
     }
     for (let k = 0; k < 3 * n; k += 3) {
-      const l = Math.hypot(vertexNormals[k], vertexNormals[k + 1], vertexNormals[k + 2]) || 1;
-      vertexNormals[k] /= l;
-      vertexNormals[k + 1] /= l;
-      vertexNormals[k + 2] /= l;
+      const l = Math.sqrt(nrm[k] * nrm[k] + nrm[k + 1] * nrm[k + 1] + nrm[k + 2] * nrm[k + 2]);
+      const s = l > 0 ? 1 / l : 0;
+      nrm[k] *= s;
+      nrm[k + 1] *= s;
+      nrm[k + 2] *= s;
     }
-    for (let k = 0; k < 3 * t; k++) {
-      const v = 3 * triangles[k];
-      cornerPositions[3 * k] = p[v];
-      cornerPositions[3 * k + 1] = p[v + 1];
-      cornerPositions[3 * k + 2] = p[v + 2];
-      cornerNormals[3 * k] = vertexNormals[v];
-      cornerNormals[3 * k + 1] = vertexNormals[v + 1];
-      cornerNormals[3 * k + 2] = vertexNormals[v + 2];
+    for (let j = 0; j < copyOf.length; j++) {
+      const v = 3 * (n + j), src = 3 * copyOf[j];
+      p[v] = p[src]; p[v + 1] = p[src + 1]; p[v + 2] = p[src + 2];
+      nrm[v] = nrm[src]; nrm[v + 1] = nrm[src + 1]; nrm[v + 2] = nrm[src + 2];
     }
     positionAttr.needsUpdate = true;
     normalAttr.needsUpdate = true;
-    if (seamLines.children.length) buildSeamLines();
+    if (seamLines.visible && seamLines.children.length) updateSeamLines();
   }
 
   // --- colour modes ------------------------------------------------------
@@ -179,7 +224,8 @@ async function main(): Promise<void> {
       let worst = -Infinity;
       for (let e = 0; e < 3; e++) {
         const a = 3 * triangles[3 * f + e], b = 3 * triangles[3 * f + ((e + 1) % 3)];
-        const l = Math.hypot(p[b] - p[a], p[b + 1] - p[a + 1], p[b + 2] - p[a + 2]);
+        const dx = p[b] - p[a], dy = p[b + 1] - p[a + 1], dz = p[b + 2] - p[a + 2];
+        const l = Math.sqrt(dx * dx + dy * dy + dz * dz);
         const rest = restEdges[3 * f + e];
         if (rest > 0) worst = Math.max(worst, l / rest - 1);
       }
@@ -223,14 +269,12 @@ async function main(): Promise<void> {
       } else {
         [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
       }
-      for (let k = 9 * f; k < 9 * f + 9; k += 3) {
-        cornerColors[k] = faceColor[0];
-        cornerColors[k + 1] = faceColor[1];
-        cornerColors[k + 2] = faceColor[2];
-      }
+      const k = 3 * lastVertex[f];
+      vertexColors[k] = faceColor[0];
+      vertexColors[k + 1] = faceColor[1];
+      vertexColors[k + 2] = faceColor[2];
     }
     colorAttr.needsUpdate = true;
-    updateLegend();
   }
 
   function updateLegend(): void {
@@ -269,12 +313,23 @@ async function main(): Promise<void> {
   // --- frames ------------------------------------------------------------
   const scrub = $("scrub") as HTMLInputElement;
   const label = $("frame-label");
+  /** A recorded frame asked for (setFrame, play) before the frames were decoded. */
+  let wanted: { frame: number; play: boolean } | null = null;
   function showFrame(i: number): void {
-    frame = Math.max(0, Math.min(frameCount - 1, Math.round(i)));
+    const next = Math.max(0, Math.min(frameCount - 1, Math.round(i)));
+    if (!frames && !isFinal(next)) {
+      wanted = { frame: next, play: false };
+      return;
+    }
+    const wasFinal = isFinal(frame);
+    frame = next;
     if (frames && !isFinal(frame)) framePositions(frames, frame, current);
     else current.set(finalPositions);
     updateGeometry();
-    if (mode !== "fabric") paint();
+    // Strain changes with the frame; contact (of the final state) and the
+    // other modes' colours do not.
+    if (mode === "strain") paint();
+    if (mode === "contact" && wasFinal !== isFinal(frame)) updateLegend();
     scrub.value = String(frame);
     if (frames && !isFinal(frame)) {
       label.textContent = `frame ${frame + 1}/${frames.count}, step ${frames.steps[frame]}, ${frames.times[frame].toFixed(3)} s`;
@@ -283,7 +338,7 @@ async function main(): Promise<void> {
     }
     requestRender();
   }
-  if (frames) {
+  if (data.frames) {
     $("timeline").hidden = false;
     scrub.max = String(frameCount - 1);
     scrub.addEventListener("input", () => {
@@ -301,7 +356,10 @@ async function main(): Promise<void> {
     return typeof report.simulated_time_s === "number" ? report.simulated_time_s : frames.times[frames.count - 1];
   }
   function play(): void {
-    if (!frames) return;
+    if (!frames) {
+      if (framesLoading) wanted = { frame: wanted?.frame ?? 0, play: true };
+      return;
+    }
     if (isFinal(frame)) showFrame(0);
     playing = true;
     playStart = performance.now();
@@ -311,6 +369,7 @@ async function main(): Promise<void> {
   }
   function pause(): void {
     playing = false;
+    if (wanted) wanted.play = false;
     playButton.textContent = "Play";
   }
   playButton.addEventListener("click", () => (playing ? pause() : play()));
@@ -334,8 +393,9 @@ async function main(): Promise<void> {
     if (!MODES.includes(m)) throw new Error(`unknown mode ${m}`);
     mode = m;
     paint();
-    if (m === "seams") buildSeamLines();
+    updateLegend();
     seamLines.visible = m === "seams";
+    if (m === "seams") updateSeamLines();
     document.querySelectorAll<HTMLButtonElement>("#toolbar button[data-mode]").forEach((b) => b.classList.toggle("on", b.dataset.mode === m));
     requestRender();
   }
@@ -422,7 +482,7 @@ async function main(): Promise<void> {
     const fitText = f && typeof f.p95_strain === "number" ? `, strain ${fmt(f.p95_strain * 100, 1)} % (p95), ${fmt((f.contact_fraction ?? 0) * 100, 0)} % touching` : "";
     return `<tr><td><span style="display:inline-block;width:10px;height:10px;background:rgb(${r},${g},${b})"></span> ${esc(p.name)}</td><td>${p.particles[1] - p.particles[0]} particles${esc(fitText)}</td></tr>`;
   }).join("")}</table>`;
-  if (frames) html += `<p>${frames.count} recorded frames, ${frames.particles} particles each.</p>`;
+  if (data.frames) html += `<p>${data.frames.count} recorded frames, ${data.frames.particles} particles each.</p>`;
   if (report.muslin_version) html += `<p>muslin ${esc(String(report.muslin_version))}</p>`;
   $("panel").innerHTML = html;
 
@@ -465,10 +525,33 @@ async function main(): Promise<void> {
       });
     },
   };
-  requestAnimationFrame(() => {
-    window.muslinLoadMs = performance.now();
-    window.muslinReady = true;
-  });
+  const drawn = new Promise<void>((resolve) =>
+    requestAnimationFrame(() => {
+      window.muslinLoadMs = performance.now();
+      resolve();
+    }),
+  );
+  if (framesLoading) {
+    // Until the frames are decoded the timeline is shown, disabled.
+    scrub.disabled = true;
+    (playButton as HTMLButtonElement).disabled = true;
+    label.textContent = `decoding ${data.frames?.count} frames…`;
+    try {
+      frames = await framesLoading;
+    } catch (e) {
+      label.textContent = "the recorded frames could not be decoded";
+      throw e;
+    }
+    window.muslinFramesMs = performance.now();
+    scrub.disabled = false;
+    (playButton as HTMLButtonElement).disabled = false;
+    const w = wanted as { frame: number; play: boolean } | null;
+    wanted = null;
+    showFrame(w ? w.frame : frame);
+    if (w?.play) play();
+  }
+  await drawn;
+  window.muslinReady = true;
 }
 
 main().catch((e) => {

@@ -694,6 +694,8 @@ fn bench_page_with_50k_particles_and_300_frames() {
     let size = std::fs::metadata(out.join("index.html")).unwrap().len();
     browser.open_viewer(&file_url(&out.join("index.html")), Duration::from_secs(60));
     let load_ms = browser.eval("window.muslinLoadMs").as_f64().unwrap();
+    // The frames are decoded in a worker meanwhile; muslinReady waits for them.
+    let frames_ms = browser.eval("window.muslinFramesMs").as_f64().unwrap();
     let frames = browser.eval("window.muslin.frameCount()");
     let update_ms = browser.eval(
         "(() => { const t = performance.now(); for (let i = 0; i < 20; i++) window.muslin.setFrame(i); return (performance.now() - t) / 20; })()",
@@ -703,7 +705,7 @@ fn bench_page_with_50k_particles_and_300_frames() {
     browser.eval("window.muslin.setMode('strain')");
     let strain = browser.eval("window.muslin.benchPlay(5)");
     eprintln!(
-        "page {:.1} MB, {frames} timeline entries: loaded in {load_ms:.0} ms; playing {:.1} fps (fabric), {:.1} fps (strain)",
+        "page {:.1} MB, {frames} timeline entries: loaded (first drawn scene) in {load_ms:.0} ms, frames decoded in {frames_ms:.0} ms; playing {:.1} fps (fabric), {:.1} fps (strain)",
         size as f64 / 1e6,
         played["fps"].as_f64().unwrap(),
         strain["fps"].as_f64().unwrap()
