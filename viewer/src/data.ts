@@ -26,9 +26,10 @@ export interface FramesData {
   /** Position = origin + q * quantum, per axis [m]; q is a u16. */
   origin: [number, number, number];
   quantum: [number, number, number];
-  /** "u16-zigzag-delta-planes-zlib": q per frame, minus the previous frame's
-   * (wrapping), zigzag-coded, split into a low-byte plane then a high-byte
-   * plane for all frames, zlib-compressed. */
+  /** "u16-zigzag-delta2-planes-zlib": q per frame minus its prediction
+   * from the two frames before, 2·q[f-1] − q[f-2] (frame 1: q[0]; frame 0:
+   * 0), wrapping, zigzag-coded, split into a low-byte plane then a
+   * high-byte plane for all frames, zlib-compressed. */
   encoding: string;
   data: string;
 }
@@ -80,71 +81,55 @@ export interface Frames {
   q: Uint16Array;
 }
 
-/** Base64 → inflate → undo the zigzag deltas: q of every frame. Self-contained
- * (only globals), as its source is also the body of the decoding worker. */
-async function decodeQuantised(b64: string, particles: number, count: number): Promise<Uint16Array> {
-  const fromBase64 = (Uint8Array as unknown as { fromBase64?: (s: string) => Uint8Array<ArrayBuffer> }).fromBase64;
-  const deflated: BodyInit =
-    typeof fromBase64 === "function" ? fromBase64(b64) : await (await fetch("data:application/octet-stream;base64," + b64)).blob();
-  const body = new Response(deflated).body;
-  if (!body) throw new Error("frames: empty data");
-  const raw = new Uint8Array(await new Response(body.pipeThrough(new DecompressionStream("deflate"))).arrayBuffer());
-  const per = 3 * particles;
-  const total = per * count;
-  if (raw.length !== 2 * total) throw new Error(`frames: expected ${2 * total} bytes, found ${raw.length}`);
-  const q = new Uint16Array(total);
-  // Frame 0 is its own delta; each later one adds to the previous frame
-  // (Uint16Array stores wrap, as the writer's wrapping_sub).
-  for (let k = 0; k < per; k++) {
-    const z = raw[k] | (raw[total + k] << 8);
-    q[k] = (z >>> 1) ^ -(z & 1);
-  }
-  for (let k = per; k < total; k++) {
-    const z = raw[k] | (raw[total + k] << 8);
-    q[k] = q[k - per] + ((z >>> 1) ^ -(z & 1));
-  }
-  return q;
-}
-
-/** Decodes in a worker (off the main thread, which meanwhile builds and
- * draws the final state); here where no worker can be started. */
-function decodeInWorker(f: FramesData): Promise<Uint16Array> {
-  const source =
-    `const decode = ${decodeQuantised.toString()};\n` +
-    `onmessage = async (e) => { try { const q = await decode(e.data.data, e.data.particles, e.data.count); postMessage({ q }, [q.buffer]); }` +
-    ` catch (err) { postMessage({ error: String(err && err.message || err) }); } };`;
-  const url = URL.createObjectURL(new Blob([source], { type: "text/javascript" }));
-  return new Promise<Uint16Array>((resolve, reject) => {
-    let worker: Worker;
-    try {
-      worker = new Worker(url);
-    } catch {
-      URL.revokeObjectURL(url);
-      reject(new Error("no worker"));
-      return;
-    }
-    const done = () => { worker.terminate(); URL.revokeObjectURL(url); };
-    worker.onmessage = (e: MessageEvent<{ q?: Uint16Array; error?: string }>) => {
-      done();
-      if (e.data.q) resolve(e.data.q);
-      else reject(new Error(e.data.error ?? "frames: the decoding worker failed"));
-    };
-    worker.onerror = (e) => { e.preventDefault(); done(); reject(new Error("no worker")); };
-    worker.postMessage({ data: f.data, particles: f.particles, count: f.count });
+/** Lets the page handle input and draw between slices of decoding. */
+function yieldToPage(): Promise<void> {
+  const scheduler = (globalThis as { scheduler?: { yield?: () => Promise<void> } }).scheduler;
+  if (scheduler?.yield) return scheduler.yield();
+  return new Promise((resolve) => {
+    const channel = new MessageChannel();
+    channel.port1.onmessage = () => resolve();
+    channel.port2.postMessage(null);
   });
 }
 
+/** Base64 → inflate (streamed, DecompressionStream) → undo the zigzag
+ * residuals, a slice of frames at a time (the page stays responsive; the
+ * viewer starts this after the first drawn scene). */
 export async function decodeFrames(f: FramesData): Promise<Frames> {
-  if (f.encoding !== "u16-zigzag-delta-planes-zlib") {
+  if (f.encoding !== "u16-zigzag-delta2-planes-zlib") {
     throw new Error(`unknown frame encoding ${f.encoding}`);
   }
-  let q: Uint16Array;
-  try {
-    q = await decodeInWorker(f);
-  } catch (e) {
-    // A worker that could not start (or failed to load); decoding errors are the data's.
-    if (!(e instanceof Error && e.message === "no worker")) throw e;
-    q = await decodeQuantised(f.data, f.particles, f.count);
+  const deflated = new Uint8Array(await bytes(f.data));
+  const body = new Response(deflated).body;
+  if (!body) throw new Error("frames: empty data");
+  const raw = new Uint8Array(await new Response(body.pipeThrough(new DecompressionStream("deflate"))).arrayBuffer());
+  const per = 3 * f.particles;
+  const total = per * f.count;
+  if (raw.length !== 2 * total) throw new Error(`frames: expected ${2 * total} bytes, found ${raw.length}`);
+  const q = new Uint16Array(total);
+  // Residual + prediction (Uint16Array stores wrap, as the writer's
+  // wrapping arithmetic): frame 0 is predicted 0, frame 1 as frame 0,
+  // later ones as 2·q[f-1] − q[f-2].
+  const slice = Math.max(1, Math.floor(2e6 / Math.max(1, per)));
+  for (let frame = 0; frame < f.count; frame++) {
+    if (frame % slice === slice - 1) await yieldToPage();
+    const start = frame * per, end = start + per;
+    if (frame === 0) {
+      for (let k = start; k < end; k++) {
+        const z = raw[k] | (raw[total + k] << 8);
+        q[k] = (z >>> 1) ^ -(z & 1);
+      }
+    } else if (frame === 1) {
+      for (let k = start; k < end; k++) {
+        const z = raw[k] | (raw[total + k] << 8);
+        q[k] = q[k - per] + ((z >>> 1) ^ -(z & 1));
+      }
+    } else {
+      for (let k = start; k < end; k++) {
+        const z = raw[k] | (raw[total + k] << 8);
+        q[k] = 2 * q[k - per] - q[k - 2 * per] + ((z >>> 1) ^ -(z & 1));
+      }
+    }
   }
   return { count: f.count, particles: f.particles, steps: f.steps, times: f.times_s, origin: f.origin, quantum: f.quantum, q };
 }

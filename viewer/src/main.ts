@@ -58,9 +58,8 @@ async function main(): Promise<void> {
     window.muslinReady = true;
     return;
   }
-  // The frames (the bulk of a large run) are decoded in a worker while this
-  // thread builds and draws the final state; the timeline waits for them.
-  const framesLoading: Promise<Frames> | null = data.frames ? decodeFrames(data.frames) : null;
+  // The frames (the bulk of a large run) are decoded after the final state
+  // is drawn; the timeline waits for them.
   let frames: Frames | null = null;
   const [finalPositions, triangles] = await Promise.all([float32(data.cloth.positions), uint32(data.cloth.triangles)]);
   const restEdges = data.cloth.rest_edges ? await float32(data.cloth.rest_edges) : null;
@@ -357,7 +356,7 @@ async function main(): Promise<void> {
   }
   function play(): void {
     if (!frames) {
-      if (framesLoading) wanted = { frame: wanted?.frame ?? 0, play: true };
+      if (frameCount > 1) wanted = { frame: wanted?.frame ?? 0, play: true };
       return;
     }
     if (isFinal(frame)) showFrame(0);
@@ -531,13 +530,14 @@ async function main(): Promise<void> {
       resolve();
     }),
   );
-  if (framesLoading) {
+  if (data.frames) {
     // Until the frames are decoded the timeline is shown, disabled.
     scrub.disabled = true;
     (playButton as HTMLButtonElement).disabled = true;
     label.textContent = `decoding ${data.frames?.count} frames…`;
     try {
-      frames = await framesLoading;
+      await drawn;
+      frames = await decodeFrames(data.frames);
     } catch (e) {
       label.textContent = "the recorded frames could not be decoded";
       throw e;

@@ -694,7 +694,7 @@ fn bench_page_with_50k_particles_and_300_frames() {
     let size = std::fs::metadata(out.join("index.html")).unwrap().len();
     browser.open_viewer(&file_url(&out.join("index.html")), Duration::from_secs(60));
     let load_ms = browser.eval("window.muslinLoadMs").as_f64().unwrap();
-    // The frames are decoded in a worker meanwhile; muslinReady waits for them.
+    // The frames are decoded after the first draw; muslinReady waits for them.
     let frames_ms = browser.eval("window.muslinFramesMs").as_f64().unwrap();
     let frames = browser.eval("window.muslin.frameCount()");
     let update_ms = browser.eval(

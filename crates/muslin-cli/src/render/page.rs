@@ -6,10 +6,13 @@
 //!
 //! Frames are the bulk: 50 000 particles × 300 frames are 180 MB as f32.
 //! They are quantised to u16 over the bounding box of all frames (2 m /
-//! 65 535 ≈ 0.03 mm), stored as the difference from the previous frame
-//! (zigzag-coded), split into a low-byte and a high-byte plane and
-//! zlib-compressed: the high plane is almost all zeros, the low one small
-//! steps (measured sizes in docs/viewer.md).
+//! 65 535 ≈ 0.03 mm), each stored as its difference from a prediction
+//! from the two frames before (`2·q[f-1] − q[f-2]`: constant velocity;
+//! frame 1 from frame 0, frame 0 from 0), zigzag-coded, split into a
+//! low-byte and a high-byte plane and zlib-compressed: the high plane is
+//! almost all zeros, the low one small residuals (sizes in docs/viewer.md;
+//! against the previous frame alone the high plane was a quarter non-zero
+//! on a falling sheet, the page 18 % larger and slower to inflate).
 
 use super::base64::{self, f32_bytes};
 use super::saved::{self, Frames};
@@ -58,6 +61,9 @@ fn vec3_base64(points: &[glam::Vec3]) -> String {
     base64::encode(&f32_bytes(points.iter().flat_map(|p| p.to_array())))
 }
 
+/// `frames.encoding`, read by viewer/src/data.ts.
+pub const FRAME_ENCODING: &str = "u16-zigzag-delta2-planes-zlib";
+
 /// The encoded frames, or `None` without frames (see the module doc).
 pub fn frames_json(frames: &Frames) -> Option<Value> {
     let count = frames.positions.len();
@@ -73,14 +79,22 @@ pub fn frames_json(frames: &Frames) -> Option<Value> {
     let per = 3 * particles;
     let total = per * count;
     let mut planes = vec![0u8; 2 * total];
+    // q of the frame before and of the one before that (0 before frame 0).
     let mut previous = vec![0u16; per];
+    let mut before = vec![0u16; per];
     for (f, frame) in frames.positions.iter().enumerate() {
         for (i, p) in frame.iter().enumerate() {
             for c in 0..3 {
                 let q = ((p[c] - min[c]) / quantum[c]).round().clamp(0.0, 65535.0) as u16;
                 let k = 3 * i + c;
-                let delta = q.wrapping_sub(previous[k]) as i16;
-                let zigzag = ((delta << 1) ^ (delta >> 15)) as u16;
+                let predicted = if f >= 2 {
+                    previous[k].wrapping_mul(2).wrapping_sub(before[k])
+                } else {
+                    previous[k]
+                };
+                let residual = q.wrapping_sub(predicted) as i16;
+                let zigzag = ((residual << 1) ^ (residual >> 15)) as u16;
+                before[k] = previous[k];
                 previous[k] = q;
                 planes[f * per + k] = zigzag as u8;
                 planes[total + f * per + k] = (zigzag >> 8) as u8;
@@ -95,7 +109,7 @@ pub fn frames_json(frames: &Frames) -> Option<Value> {
         "times_s": frames.times_s,
         "origin": min,
         "quantum": quantum,
-        "encoding": "u16-zigzag-delta-planes-zlib",
+        "encoding": FRAME_ENCODING,
         "data": base64::encode(&compressed),
     }))
 }
@@ -156,4 +170,104 @@ pub fn write_page(dir: &Path, view: &RunView) -> Result<(), CliError> {
     let frames = saved::read_frames(dir, view.cloth.len())?;
     let html = page_with(&page_data(view, &report, frames.as_ref()))?;
     write_atomic_bytes(&dir.join("index.html"), html.as_bytes()).map_err(CliError::output)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The page's decoder (viewer/src/data.ts, decodeFrames and
+    /// framePositions), in Rust.
+    fn decode(json: &Value) -> Vec<Vec<[f32; 3]>> {
+        assert_eq!(json["encoding"], FRAME_ENCODING);
+        let count = json["count"].as_u64().unwrap() as usize;
+        let particles = json["particles"].as_u64().unwrap() as usize;
+        let deflated = base64_decode(json["data"].as_str().unwrap());
+        let raw = miniz_oxide::inflate::decompress_to_vec_zlib(&deflated).unwrap();
+        let (per, total) = (3 * particles, 3 * particles * count);
+        assert_eq!(raw.len(), 2 * total);
+        let mut q = vec![0u16; total];
+        for k in 0..total {
+            let z = u16::from(raw[k]) | u16::from(raw[total + k]) << 8;
+            let residual = ((z >> 1) as i16 ^ -((z & 1) as i16)) as u16;
+            let predicted = match k / per {
+                0 => 0,
+                1 => q[k - per],
+                _ => q[k - per].wrapping_mul(2).wrapping_sub(q[k - 2 * per]),
+            };
+            q[k] = predicted.wrapping_add(residual);
+        }
+        let axis = |key: &str, c: usize| json[key][c].as_f64().unwrap() as f32;
+        (0..count)
+            .map(|f| {
+                (0..particles)
+                    .map(|i| {
+                        [0, 1, 2].map(|c| {
+                            axis("origin", c)
+                                + f32::from(q[f * per + 3 * i + c]) * axis("quantum", c)
+                        })
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn base64_decode(text: &str) -> Vec<u8> {
+        let value = |c: u8| match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            _ => 63,
+        };
+        let digits: Vec<u8> = text.bytes().filter(|&c| c != b'=').map(value).collect();
+        let mut out = Vec::new();
+        for chunk in digits.chunks(4) {
+            let n = chunk
+                .iter()
+                .enumerate()
+                .fold(0u32, |n, (i, &d)| n | u32::from(d) << (18 - 6 * i));
+            out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
+        }
+        out
+    }
+
+    #[test]
+    fn frames_round_trip_within_half_a_quantum() {
+        // Falling and swinging particles: large steps (the high plane) and
+        // changes of speed (the residuals), with a still one.
+        let positions: Vec<Vec<glam::Vec3>> = (0..7)
+            .map(|f| {
+                let t = f as f32 * 0.05;
+                vec![
+                    glam::Vec3::new(0.0, 1.5 - 4.9 * t * t, 0.0),
+                    glam::Vec3::new((10.0 * t).sin() * 0.3, 0.8, (7.0 * t).cos() * 0.2 - 0.1),
+                    glam::Vec3::new(-0.4, -0.2, 0.5),
+                ]
+            })
+            .collect();
+        let frames = Frames {
+            steps: (0..7).collect(),
+            times_s: (0..7).map(|f| f as f64 * 0.05).collect(),
+            positions,
+        };
+        let json = frames_json(&frames).unwrap();
+        let quantum: Vec<f32> = (0..3)
+            .map(|c| json["quantum"][c].as_f64().unwrap() as f32)
+            .collect();
+        let decoded = decode(&json);
+        assert_eq!(decoded.len(), 7);
+        for (f, (got, want)) in decoded.iter().zip(&frames.positions).enumerate() {
+            for (i, (g, w)) in got.iter().zip(want).enumerate() {
+                for c in 0..3 {
+                    assert!(
+                        (g[c] - w[c]).abs() <= 0.51 * quantum[c] + 1e-6,
+                        "frame {f} particle {i} axis {c}: {} vs {}",
+                        g[c],
+                        w[c]
+                    );
+                }
+            }
+        }
+    }
 }
