@@ -49,6 +49,21 @@ function esc(s: string): string {
   return s.replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[c] as string);
 }
 
+/** Whether WebGL runs on a software rasterizer (by the unmasked renderer
+ * name, where the browser gives it). */
+function softwareGl(): boolean {
+  try {
+    const gl = document.createElement("canvas").getContext("webgl2");
+    if (!gl) return false;
+    const info = gl.getExtension("WEBGL_debug_renderer_info");
+    const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+    gl.getExtension("WEBGL_lose_context")?.loseContext();
+    return /swiftshader|llvmpipe|softpipe|software|basic render/i.test(name);
+  } catch {
+    return false;
+  }
+}
+
 async function main(): Promise<void> {
   const raw = ($("muslin-data").textContent ?? "null").trim();
   const data = JSON.parse(raw) as RunData | null;
@@ -75,11 +90,14 @@ async function main(): Promise<void> {
 
   // --- scene -------------------------------------------------------------
   const stage = $("stage");
-  // Multisampling costs most where the GL is software (SwiftShader): large
-  // recordings go without it.
+  // Multisampling and extra pixels cost most where the GL is software
+  // (SwiftShader, llvmpipe: the demo plays at 5 fps with 4× MSAA there and
+  // at 8 without): there, and for large recordings, none; software GL
+  // draws at 1 device pixel per CSS pixel.
+  const software = softwareGl();
   const triangleCount = data.cloth.triangles.length * 0.1875;
-  const renderer = new THREE.WebGLRenderer({ antialias: triangleCount < 40000, preserveDrawingBuffer: true });
-  renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
+  const renderer = new THREE.WebGLRenderer({ antialias: triangleCount < 40000 && !software, preserveDrawingBuffer: true });
+  renderer.setPixelRatio(software ? 1 : Math.min(2, window.devicePixelRatio || 1));
   stage.prepend(renderer.domElement);
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0xe9e9e6);
