@@ -26,9 +26,10 @@ export interface FramesData {
   /** Position = origin + q * quantum, per axis [m]; q is a u16. */
   origin: [number, number, number];
   quantum: [number, number, number];
-  /** "u16-zigzag-delta-planes-zlib": q per frame, minus the previous frame's
-   * (wrapping), zigzag-coded, split into a low-byte plane then a high-byte
-   * plane for all frames, zlib-compressed. */
+  /** "u16-zigzag-delta2-planes-zlib": q per frame minus its prediction
+   * from the two frames before, 2·q[f-1] − q[f-2] (frame 1: q[0]; frame 0:
+   * 0), wrapping, zigzag-coded, split into a low-byte plane then a
+   * high-byte plane for all frames, zlib-compressed. */
   encoding: string;
   data: string;
 }
@@ -52,13 +53,13 @@ export interface RunData {
   report: Record<string, unknown>;
 }
 
-/** The bytes of a base64 string (through fetch of a data: URL: fast for large data). */
-async function base64Response(b64: string): Promise<Response> {
-  return fetch("data:application/octet-stream;base64," + b64);
-}
-
+/** The bytes of a base64 string: `Uint8Array.fromBase64` where the browser
+ * has it (Chromium 140+, Firefox 133+, Safari 18.2+), else through fetch of
+ * a data: URL (slower, still native). */
 export async function bytes(b64: string): Promise<ArrayBuffer> {
-  return (await base64Response(b64)).arrayBuffer();
+  const fromBase64 = (Uint8Array as unknown as { fromBase64?: (s: string) => Uint8Array }).fromBase64;
+  if (typeof fromBase64 === "function") return fromBase64(b64).buffer as ArrayBuffer;
+  return (await fetch("data:application/octet-stream;base64," + b64)).arrayBuffer();
 }
 
 export async function float32(b64: string): Promise<Float32Array> {
@@ -80,23 +81,55 @@ export interface Frames {
   q: Uint16Array;
 }
 
+/** Lets the page handle input and draw between slices of decoding. */
+function yieldToPage(): Promise<void> {
+  const scheduler = (globalThis as { scheduler?: { yield?: () => Promise<void> } }).scheduler;
+  if (scheduler?.yield) return scheduler.yield();
+  return new Promise((resolve) => {
+    const channel = new MessageChannel();
+    channel.port1.onmessage = () => resolve();
+    channel.port2.postMessage(null);
+  });
+}
+
+/** Base64 → inflate (streamed, DecompressionStream) → undo the zigzag
+ * residuals, a slice of frames at a time (the page stays responsive; the
+ * viewer starts this after the first drawn scene). */
 export async function decodeFrames(f: FramesData): Promise<Frames> {
-  if (f.encoding !== "u16-zigzag-delta-planes-zlib") {
+  if (f.encoding !== "u16-zigzag-delta2-planes-zlib") {
     throw new Error(`unknown frame encoding ${f.encoding}`);
   }
-  const body = (await base64Response(f.data)).body;
+  const deflated = new Uint8Array(await bytes(f.data));
+  const body = new Response(deflated).body;
   if (!body) throw new Error("frames: empty data");
   const raw = new Uint8Array(await new Response(body.pipeThrough(new DecompressionStream("deflate"))).arrayBuffer());
   const per = 3 * f.particles;
   const total = per * f.count;
-  if (raw.length !== 2 * total) {
-    throw new Error(`frames: expected ${2 * total} bytes, found ${raw.length}`);
-  }
+  if (raw.length !== 2 * total) throw new Error(`frames: expected ${2 * total} bytes, found ${raw.length}`);
   const q = new Uint16Array(total);
-  for (let k = 0; k < total; k++) {
-    const z = raw[k] | (raw[total + k] << 8);
-    const d = (z >>> 1) ^ -(z & 1);
-    q[k] = k < per ? d : q[k - per] + d;
+  // Residual + prediction (Uint16Array stores wrap, as the writer's
+  // wrapping arithmetic): frame 0 is predicted 0, frame 1 as frame 0,
+  // later ones as 2·q[f-1] − q[f-2].
+  const slice = Math.max(1, Math.floor(2e6 / Math.max(1, per)));
+  for (let frame = 0; frame < f.count; frame++) {
+    if (frame % slice === slice - 1) await yieldToPage();
+    const start = frame * per, end = start + per;
+    if (frame === 0) {
+      for (let k = start; k < end; k++) {
+        const z = raw[k] | (raw[total + k] << 8);
+        q[k] = (z >>> 1) ^ -(z & 1);
+      }
+    } else if (frame === 1) {
+      for (let k = start; k < end; k++) {
+        const z = raw[k] | (raw[total + k] << 8);
+        q[k] = q[k - per] + ((z >>> 1) ^ -(z & 1));
+      }
+    } else {
+      for (let k = start; k < end; k++) {
+        const z = raw[k] | (raw[total + k] << 8);
+        q[k] = 2 * q[k - per] - q[k - 2 * per] + ((z >>> 1) ^ -(z & 1));
+      }
+    }
   }
   return { count: f.count, particles: f.particles, steps: f.steps, times: f.times_s, origin: f.origin, quantum: f.quantum, q };
 }
