@@ -30,6 +30,7 @@ use muslin_core::{
     Simulation,
 };
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// When a validation drape counts as static: kinetic energy below 1e-7 J/kg
 /// (RMS speed 0.45 mm/s) for 0.3 s.
@@ -37,6 +38,14 @@ pub const STATIC_SETTLE: SettleCriterion = SettleCriterion {
     kinetic_energy: 1e-7,
     duration: 0.3,
 };
+
+/// Relative CG residual of the validation runs' implicit steps. The solve
+/// stops at this fraction of a step's gravity impulse, so a loose solve
+/// leaves forces of that order unbalanced, and a slow bending mode creeps
+/// under the settle criterion's speed: the gray-interlock cantilever at
+/// 2.5 mm read c −11.3 % at 1e-3, −1.6 % at 1e-4, −0.6 % at 1e-5 and
+/// −0.8 % at 1e-6 (3.4 s against 4.0 s for the whole secant search).
+pub const STATIC_TOLERANCE: f64 = 1e-5;
 
 /// Step of the validation runs [s].
 pub const VALIDATION_DT: f64 = 0.01;
@@ -64,7 +73,7 @@ fn settle(
     prepare(&mut model);
     let mut sim = Simulation::new(model, VALIDATION_DT);
     sim.integrator = Integrator::Implicit(ImplicitSettings {
-        tolerance: 1e-3,
+        tolerance: STATIC_TOLERANCE,
         max_iterations: 200,
     });
     sim.settle = STATIC_SETTLE;
@@ -113,11 +122,31 @@ pub struct CantileverResult {
     pub runs: Vec<CantileverRun>,
 }
 
+/// A clamp made of pinned rows of particles: pins hold positions, so the
+/// clamp holds the slope of the link between its last two rows, and the
+/// discrete sheet bends as if clamped at that link's midpoint, half a
+/// spacing behind the last pinned row (a finite-difference beam with the
+/// clamp's rows as its ghost nodes). Measured on the cantilever: taking the
+/// last row as the edge reads c 8.2 % / 4.1 % short at 2.5 / 1.25 mm
+/// (first order in the spacing), taking the midpoint 0.5 % / 0.2 %.
+///
+/// For a sheet starting at x = 0, clamped by `rows` pinned rows (three: the
+/// one-sided bending stencils of the sheet's end row then see pinned rows
+/// only) and free for `free` [m] beyond the clamp line, returns the spacing
+/// `h` adjusted (within half a spacing over `free`) so that `free` is a
+/// whole number of steps plus the half step behind the last row, the x of
+/// the last pinned row, and the x of the clamp line.
+fn clamp_rows(spacing: f64, free: f64, rows: f64) -> (f64, f64, f64) {
+    let steps = (free / spacing - 0.5).round().max(2.0);
+    let h = free / (steps + 0.5);
+    let last_row = (rows - 1.0) * h;
+    (h, last_row, last_row - 0.5 * h)
+}
+
 /// Angle of the tip chord of a `width` [m] strip with `overhang` [m]
-/// beyond a clamp of two rows of particles, along the grain at
-/// `grain_angle` [rad] from the strip's length. The spacing is adjusted
-/// (by less than half a spacing over the overhang) so that the overhang is
-/// a whole number of steps and the clamp edge is a lattice row.
+/// beyond a clamp of three rows of particles ([`clamp_rows`]: the overhang
+/// and the chord are taken from the clamp line), along the grain at
+/// `grain_angle` [rad] from the strip's length.
 fn cantilever_run(
     fabric: &Fabric,
     spacing: f64,
@@ -125,10 +154,9 @@ fn cantilever_run(
     width: f64,
     grain_angle: f64,
 ) -> Result<CantileverRun, String> {
-    let steps = (overhang / spacing).round().max(2.0);
-    let spacing = overhang / steps;
-    let clamp = 2.0 * spacing;
-    let length = clamp + overhang;
+    let (spacing, last_row, edge) = clamp_rows(spacing, overhang, 3.0);
+    let clamp = last_row;
+    let length = edge + overhang;
     let contour = Contour::rectangle(length, width);
     let mut piece = Piece::new("strip", contour.clone(), spacing);
     piece.placement = Placement::horizontal(DVec3::ZERO);
@@ -147,7 +175,7 @@ fn cantilever_run(
         .fold(DVec3::ZERO, |a, &i| a + sim.state.positions[i])
         / tip.len() as f64;
     // Placement::horizontal: u along +X from the origin, Y up.
-    let (dx, dy) = (mean.x - clamp, -mean.y);
+    let (dx, dy) = (mean.x - edge, -mean.y);
     Ok(CantileverRun {
         overhang_m: overhang,
         chord_angle_deg: dy.atan2(dx).to_degrees(),
@@ -155,52 +183,88 @@ fn cantilever_run(
     })
 }
 
-/// The cantilever test: finds the overhang whose tip chord makes 41.5° by
-/// the secant method on the simulated angle (starting from 1.6 and 2.4
-/// times the analytical bending length: only a first guess), then ASTM
-/// D1388's `c = l / 2`. At 41.5° that is the exact heavy elastica
+/// The cantilever test: finds the overhang whose tip chord makes 41.5°,
+/// then ASTM D1388's `c = l / 2`. At 41.5° that is the exact heavy elastica
 /// (`B θ'' = −w g (l − s) cos θ`, clamped, free tip, integrated
 /// numerically: l = 2.0003 c); Peirce's fitted
 /// `c = l [cos(θ/2) / (8 tan θ)]^(1/3)` reads 1.9 % higher.
+///
+/// The strip keeps one mesh across its width: overhangs are whole steps
+/// (plus the half step behind the clamp's last row) of the given spacing,
+/// tried from the analytical `2c` (only a first guess) and jumping by the
+/// measured slope until two neighbouring overhangs bracket 41.5°; the
+/// overhang is interpolated between them. (Adjusting the spacing to hit
+/// any overhang remeshed the width each run and made the angle jump by
+/// ±0.5°.)
 pub fn cantilever(
     fabric: &Fabric,
     spacing: f64,
     width: f64,
     grain_angle: f64,
 ) -> Result<CantileverResult, String> {
+    const MAX_RUNS: usize = 24;
     let reference = measurement::bending_length(fabric.bending, fabric.density);
     let target = CANTILEVER_INCLINE_DEG;
-    let mut runs = vec![
-        cantilever_run(fabric, spacing, 1.6 * reference, width, grain_angle)?,
-        cantilever_run(fabric, spacing, 2.4 * reference, width, grain_angle)?,
-    ];
-    for _ in 0..6 {
-        let (a, b) = (&runs[runs.len() - 2], &runs[runs.len() - 1]);
-        if (b.chord_angle_deg - target).abs() < 0.1 {
-            break;
+    let overhang = |steps: i64| (steps as f64 + 0.5) * spacing;
+    let mut runs: BTreeMap<i64, CantileverRun> = Default::default();
+    let run = |steps: i64, runs: &mut BTreeMap<i64, CantileverRun>| {
+        if !runs.contains_key(&steps) {
+            let r = cantilever_run(fabric, spacing, overhang(steps), width, grain_angle)?;
+            runs.insert(steps, r);
         }
-        let slope = (b.chord_angle_deg - a.chord_angle_deg) / (b.overhang_m - a.overhang_m);
-        if !(slope.is_finite() && slope > 0.0) {
+        Ok::<f64, String>(runs[&steps].chord_angle_deg)
+    };
+    let bracket = |runs: &BTreeMap<i64, CantileverRun>| {
+        runs.iter()
+            .zip(runs.iter().skip(1))
+            .find_map(|((&n, a), (&m, b))| {
+                (m == n + 1 && a.chord_angle_deg <= target && b.chord_angle_deg >= target)
+                    .then_some(n)
+            })
+    };
+    let mut n = ((2.0 * reference / spacing - 0.5).round() as i64).max(2);
+    let (a, b) = (run(n, &mut runs)?, run(n + 1, &mut runs)?);
+    let slope = b - a;
+    if !(slope.is_finite() && slope > 0.0) {
+        return Err(format!(
+            "the tip angle does not grow with the overhang ({a:.1}° at {:.1} mm, {b:.1}° at {:.1} mm)",
+            overhang(n) * 1e3,
+            overhang(n + 1) * 1e3
+        ));
+    }
+    let found = loop {
+        if let Some(n) = bracket(&runs) {
+            break n;
+        }
+        if runs.len() >= MAX_RUNS {
             return Err(format!(
-                "the tip angle does not grow with the overhang ({:.1}° at {:.1} mm, {:.1}° at {:.1} mm)",
-                a.chord_angle_deg,
-                a.overhang_m * 1e3,
-                b.chord_angle_deg,
-                b.overhang_m * 1e3
+                "no two neighbouring overhangs bracket {target}° after {MAX_RUNS} runs"
             ));
         }
-        let next = (b.overhang_m + (target - b.chord_angle_deg) / slope)
-            .clamp(0.5 * b.overhang_m, 2.0 * b.overhang_m);
-        runs.push(cantilever_run(fabric, spacing, next, width, grain_angle)?);
-    }
-    // Interpolate between the two runs nearest to the target.
-    let mut near: Vec<&CantileverRun> = runs.iter().collect();
-    near.sort_by(|a, b| {
-        (a.chord_angle_deg - target)
-            .abs()
-            .total_cmp(&(b.chord_angle_deg - target).abs())
-    });
-    let (a, b) = (near[0], near[1]);
+        // Jump by the slope from the run nearest to the target, at least
+        // one step, toward the side not yet tried.
+        let (&near, r) = runs
+            .iter()
+            .min_by(|a, b| {
+                (a.1.chord_angle_deg - target)
+                    .abs()
+                    .total_cmp(&(b.1.chord_angle_deg - target).abs())
+            })
+            .expect("runs");
+        let jump = ((target - r.chord_angle_deg) / slope).round() as i64;
+        let up = r.chord_angle_deg < target;
+        n = near + if up { jump.max(1) } else { jump.min(-1) };
+        while runs.contains_key(&n) {
+            n += if up { 1 } else { -1 };
+        }
+        if n < 2 {
+            return Err(format!(
+                "the strip's tip chord is steeper than {target}° at the shortest overhang"
+            ));
+        }
+        run(n, &mut runs)?;
+    };
+    let (a, b) = (&runs[&found], &runs[&(found + 1)]);
     let overhang = a.overhang_m
         + (target - a.chord_angle_deg) * (b.overhang_m - a.overhang_m)
             / (b.chord_angle_deg - a.chord_angle_deg);
@@ -208,7 +272,7 @@ pub fn cantilever(
         overhang_m: overhang,
         bending_length_m: 0.5 * overhang,
         reference_m: reference,
-        runs,
+        runs: runs.into_values().collect(),
     })
 }
 
@@ -249,17 +313,21 @@ fn imperfection(i: usize) -> f64 {
 }
 
 /// The Cusick test: the specimen clamped over the support disc (its
-/// particles within 9 cm pinned, as between the tester's two discs), the
-/// rest released flat under gravity; when static, the shadow is the union
-/// of the triangles projected on the floor, rasterised at 1 mm.
+/// particles within 9 cm + half a spacing pinned, as between the tester's
+/// two discs), the rest released flat under gravity; when static, the
+/// shadow is the union of the triangles projected on the floor, rasterised
+/// at 1 mm.
 pub fn cusick(fabric: &Fabric, spacing: f64) -> Result<CusickResult, String> {
     let segments =
         ((std::f64::consts::TAU * CUSICK_SPECIMEN_RADIUS / spacing).round() as usize).max(16);
     let contour = Contour::circle(CUSICK_SPECIMEN_RADIUS, segments);
     let mut piece = Piece::new("specimen", contour.clone(), spacing);
     piece.placement = Placement::horizontal(DVec3::ZERO);
+    // The particles within half a spacing beyond the support's edge are
+    // pinned too: the clamp line of pinned particles is half a spacing
+    // inside its last ring ([`clamp_rows`]).
     piece.pins = Pins::Points(rest_points(&contour, spacing, |p| {
-        p.length() <= CUSICK_DISC_RADIUS
+        p.length() <= CUSICK_DISC_RADIUS + 0.5 * spacing
     }));
     let builder = ModelBuilder::new(damped(fabric, 2.0)).piece(piece);
     let (sim, settled) = settle(&builder, |model| {
@@ -493,23 +561,23 @@ pub struct DroopResult {
     pub spacing_m: f64,
     /// Drop of the free edge's midpoint below the clamp [m].
     pub tip_drop_m: f64,
-    /// Horizontal reach of the free edge's midpoint beyond the clamp [m].
+    /// Horizontal reach of the free edge's midpoint beyond the clamp line [m].
     pub tip_reach_m: f64,
     pub settled: bool,
     pub particles: usize,
 }
 
-/// A `overhang` × `width` [m] sheet clamped along one `width` edge (the
-/// clamp is one coarse spacing deep, the same at every resolution: 20 mm),
-/// warp along the overhang.
+/// A sheet clamped along one `width` [m] edge by three rows of particles,
+/// `overhang` [m] beyond the clamp line ([`clamp_rows`]), warp along the
+/// overhang.
 pub fn clamped_sheet(
     fabric: &Fabric,
     spacing: f64,
     overhang: f64,
     width: f64,
 ) -> Result<DroopResult, String> {
-    let clamp = 0.02;
-    let length = clamp + overhang;
+    let (spacing, clamp, edge) = clamp_rows(spacing, overhang, 3.0);
+    let length = edge + overhang;
     let contour = Contour::rectangle(length, width);
     let mut piece = Piece::new("sheet", contour.clone(), spacing);
     piece.placement = Placement::horizontal(DVec3::ZERO);
@@ -529,7 +597,7 @@ pub fn clamped_sheet(
     Ok(DroopResult {
         spacing_m: spacing,
         tip_drop_m: -p.y,
-        tip_reach_m: p.x - clamp,
+        tip_reach_m: p.x - edge,
         settled,
         particles: model.particle_count(),
     })
