@@ -506,15 +506,15 @@ fn add_bending_and_edges(model: &mut Model, triangles: &[[u32; 3]], rest: &[DVec
     if out.starts.is_empty() {
         out.starts.push(0);
     }
-    for v in 0..n {
-        if vertex_area[v] <= 0.0 {
+    for (v, &area) in vertex_area.iter().enumerate() {
+        if area <= 0.0 {
             continue;
         }
         let Some((points, [uu, uv, vv])) = second_derivative_stencils(v, rest, &ring) else {
             continue;
         };
         // E_v = ½ B A_v (|x_uu|² + 2|x_uv|² + |x_vv|²).
-        let scale = (bending * vertex_area[v]).sqrt();
+        let scale = (bending * area).sqrt();
         for (coefficients, factor) in [(uu, scale), (vv, scale), (uv, scale * SQRT_2)] {
             let k = out.len() as u32;
             for (&j, &c) in points.iter().zip(&coefficients) {

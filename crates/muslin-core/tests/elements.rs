@@ -50,6 +50,9 @@ fn bending_energy_of_a_cylinder_matches_half_b_kappa_squared() {
     }
 }
 
+/// A height field z(offset from the centre, κ) [m].
+type Height = fn(DVec2, f64) -> f64;
+
 /// A bend that is not cylindrical costs the sum of its two bends (bending
 /// Poisson ratio 0, as fabrics: warp and weft yarns bend independently): a
 /// saddle `z = κ(u² − v²)/2` and a twist `z = κuv` both have
@@ -65,7 +68,7 @@ fn saddle_and_twist_cost_their_two_principal_bends() {
     for spacing in [0.02, 0.01] {
         let model = sheet(0.4, spacing, fabric.clone());
         let centre = DVec2::splat(0.2);
-        let shapes: [(&str, fn(DVec2, f64) -> f64); 2] = [
+        let shapes: [(&str, Height); 2] = [
             ("saddle", |d, k| 0.5 * k * (d.x * d.x - d.y * d.y)),
             ("twist", |d, k| k * d.x * d.y),
         ];

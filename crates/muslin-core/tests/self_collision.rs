@@ -116,7 +116,7 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
             }
             let v = (ap.x * ac.z - ap.z * ac.x) / det;
             let w = (ab.x * ap.z - ab.z * ap.x) / det;
-            (v >= 0.0 && w >= 0.0 && v + w <= 1.0).then(|| p.y - (a.y + v * ab.y + w * ac.y))
+            (v >= 0.0 && w >= 0.0 && v + w <= 1.0).then_some(p.y - (a.y + v * ab.y + w * ac.y))
         })
     };
     let mut checked = 0;

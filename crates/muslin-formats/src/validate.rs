@@ -208,9 +208,14 @@ pub fn cantilever(
     let overhang = |steps: i64| (steps as f64 + 0.5) * spacing;
     let mut runs: BTreeMap<i64, CantileverRun> = Default::default();
     let run = |steps: i64, runs: &mut BTreeMap<i64, CantileverRun>| {
-        if !runs.contains_key(&steps) {
-            let r = cantilever_run(fabric, spacing, overhang(steps), width, grain_angle)?;
-            runs.insert(steps, r);
+        if let std::collections::btree_map::Entry::Vacant(slot) = runs.entry(steps) {
+            slot.insert(cantilever_run(
+                fabric,
+                spacing,
+                overhang(steps),
+                width,
+                grain_angle,
+            )?);
         }
         Ok::<f64, String>(runs[&steps].chord_angle_deg)
     };
