@@ -526,7 +526,7 @@ impl Browser {
     fn screenshot(&mut self) -> Picture {
         self.eval("new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))");
         let shot = self.call("Page.captureScreenshot", json!({ "format": "png" }));
-        let bytes = base64_decode(shot["data"].as_str().unwrap());
+        let bytes = muslin_cli::render::base64::decode(shot["data"].as_str().unwrap()).unwrap();
         // MUSLIN_VIEWER_SHOTS=DIR keeps the screenshots, for a look.
         if let Some(dir) = std::env::var_os("MUSLIN_VIEWER_SHOTS") {
             self.shots += 1;
@@ -537,26 +537,6 @@ impl Browser {
         }
         decode_png(&bytes)
     }
-}
-
-fn base64_decode(text: &str) -> Vec<u8> {
-    let value = |c: u8| match c {
-        b'A'..=b'Z' => c - b'A',
-        b'a'..=b'z' => c - b'a' + 26,
-        b'0'..=b'9' => c - b'0' + 52,
-        b'+' => 62,
-        _ => 63,
-    };
-    let digits: Vec<u8> = text.bytes().filter(|&c| c != b'=').map(value).collect();
-    let mut out = Vec::with_capacity(digits.len() * 3 / 4);
-    for chunk in digits.chunks(4) {
-        let n = chunk
-            .iter()
-            .enumerate()
-            .fold(0u32, |n, (i, &d)| n | u32::from(d) << (18 - 6 * i));
-        out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
-    }
-    out
 }
 
 fn file_url(path: &Path) -> String {

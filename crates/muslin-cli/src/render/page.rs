@@ -182,7 +182,7 @@ mod tests {
         assert_eq!(json["encoding"], FRAME_ENCODING);
         let count = json["count"].as_u64().unwrap() as usize;
         let particles = json["particles"].as_u64().unwrap() as usize;
-        let deflated = base64_decode(json["data"].as_str().unwrap());
+        let deflated = base64::decode(json["data"].as_str().unwrap()).unwrap();
         let raw = miniz_oxide::inflate::decompress_to_vec_zlib(&deflated).unwrap();
         let (per, total) = (3 * particles, 3 * particles * count);
         assert_eq!(raw.len(), 2 * total);
@@ -210,26 +210,6 @@ mod tests {
                     .collect()
             })
             .collect()
-    }
-
-    fn base64_decode(text: &str) -> Vec<u8> {
-        let value = |c: u8| match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' => 62,
-            _ => 63,
-        };
-        let digits: Vec<u8> = text.bytes().filter(|&c| c != b'=').map(value).collect();
-        let mut out = Vec::new();
-        for chunk in digits.chunks(4) {
-            let n = chunk
-                .iter()
-                .enumerate()
-                .fold(0u32, |n, (i, &d)| n | u32::from(d) << (18 - 6 * i));
-            out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
-        }
-        out
     }
 
     #[test]
