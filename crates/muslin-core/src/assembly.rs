@@ -286,17 +286,7 @@ pub fn assemble_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pattern::{Edge, Panel};
-
-    fn rect(name: &str, w: f64, h: f64) -> Panel {
-        let p = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)].map(|(x, y)| DVec2::new(x, y));
-        Panel::new(
-            name,
-            (0..4)
-                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
-                .collect(),
-        )
-    }
+    use crate::pattern::Panel;
 
     #[test]
     fn allocation_is_proportional_and_sums_to_the_total() {
@@ -311,7 +301,10 @@ mod tests {
         // a: the top of a 0.4 m wide panel; b: two edges of another panel
         // (its bottom and right side, 0.2 + 0.2 m) in outline order.
         let pattern = Pattern {
-            panels: vec![rect("p", 0.4, 0.2), rect("q", 0.2, 0.2)],
+            panels: vec![
+                Panel::rectangle("p", 0.4, 0.2),
+                Panel::rectangle("q", 0.2, 0.2),
+            ],
             ..Pattern::default()
         };
         let chain = SeamChain {

@@ -19,7 +19,7 @@
 //! shoulders.
 
 use crate::mesh::TriMesh;
-use crate::pattern::{Curve, Edge, EdgeRef, Panel, Pattern, Stitch};
+use crate::pattern::{Curve, Edge, Panel, Pattern, Stitch};
 use crate::piece::Placement;
 use crate::shapes::DressFormMeasurements;
 use glam::{DQuat, DVec2, DVec3};
@@ -249,15 +249,8 @@ pub fn bodice_and_skirt(
         panel.label = Some("body".into());
         panel.grain_line = Some([DVec2::ZERO, DVec2::Y]);
     }
-    let at = |panel: usize, edge: usize| EdgeRef { panel, edge };
     // The front's right side (u > 0) meets the back's left (u < 0): the
     // back is turned half a turn.
-    let seam = |name: &str, a: EdgeRef, b: EdgeRef| Stitch {
-        name: name.into(),
-        a,
-        b,
-        right_wrong: false,
-    };
     let (bf, bb, sf, sb) = (0, 1, 2, 3);
     let mut stitches = Vec::new();
     // Named by the wearer's side: the front's u > 0 edge is on her left.
@@ -275,26 +268,26 @@ pub fn bodice_and_skirt(
             [skirt::RIGHT_LOWER, skirt::LEFT_LOWER],
         ),
     ] {
-        stitches.push(seam(
-            &format!("left_{name}"),
-            at(front, right),
-            at(back, left),
+        stitches.push(Stitch::new(
+            format!("left_{name}"),
+            (front, right),
+            (back, left),
         ));
-        stitches.push(seam(
-            &format!("right_{name}"),
-            at(front, left),
-            at(back, right),
+        stitches.push(Stitch::new(
+            format!("right_{name}"),
+            (front, left),
+            (back, right),
         ));
     }
-    stitches.push(seam(
+    stitches.push(Stitch::new(
         "front_waist",
-        at(bf, bodice::WAIST),
-        at(sf, skirt::WAIST),
+        (bf, bodice::WAIST),
+        (sf, skirt::WAIST),
     ));
-    stitches.push(seam(
+    stitches.push(Stitch::new(
         "back_waist",
-        at(bb, bodice::WAIST),
-        at(sb, skirt::WAIST),
+        (bb, bodice::WAIST),
+        (sb, skirt::WAIST),
     ));
     Pattern {
         name: "bodice_and_skirt".into(),

@@ -417,6 +417,19 @@ pub struct Panel {
 }
 
 impl Panel {
+    /// A `width` × `height` [m] rectangle of four straight edges, from the
+    /// bottom side (from the origin along +u) counter-clockwise.
+    pub fn rectangle(name: impl Into<String>, width: f64, height: f64) -> Panel {
+        let p = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)]
+            .map(|(x, y)| DVec2::new(x, y));
+        Panel::new(
+            name,
+            (0..4)
+                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
+                .collect(),
+        )
+    }
+
     pub fn new(name: impl Into<String>, edges: Vec<Edge>) -> Panel {
         Panel {
             name: name.into(),
@@ -738,6 +751,20 @@ pub struct Stitch {
     pub a: EdgeRef,
     pub b: EdgeRef,
     pub right_wrong: bool,
+}
+
+impl Stitch {
+    /// Edge `a.1` of panel `a.0` to edge `b.1` of panel `b.0`, meeting
+    /// reversed (not `right_wrong`).
+    pub fn new(name: impl Into<String>, a: (usize, usize), b: (usize, usize)) -> Stitch {
+        let at = |(panel, edge)| EdgeRef { panel, edge };
+        Stitch {
+            name: name.into(),
+            a: at(a),
+            b: at(b),
+            right_wrong: false,
+        }
+    }
 }
 
 /// What a reader skipped, by kind, with counts: e.g.
@@ -1110,18 +1137,7 @@ mod tests {
             ..Pattern::default()
         };
         pattern.panels[1].name = "other".into();
-        let stitch = |name: &str, a: (usize, usize), b: (usize, usize)| Stitch {
-            name: name.into(),
-            a: EdgeRef {
-                panel: a.0,
-                edge: a.1,
-            },
-            b: EdgeRef {
-                panel: b.0,
-                edge: b.1,
-            },
-            right_wrong: false,
-        };
+        let stitch = Stitch::new;
         pattern.stitches = vec![stitch("side", (0, 1), (1, 3))];
         pattern.validate().unwrap();
         pattern.stitches.push(stitch("bad", (0, 0), (2, 0)));

@@ -112,17 +112,8 @@ fn sewn_shirt_and_hoody_do_not_pass_through_themselves() {
 
 #[test]
 fn a_pattern_without_placement_is_refused_by_name() {
-    use muslin_core::pattern::{Edge, Panel, Pattern};
-    use muslin_core::DVec2;
-    let square = |name: &str| {
-        let p = [(0.0, 0.0), (0.3, 0.0), (0.3, 0.3), (0.0, 0.3)].map(|(x, y)| DVec2::new(x, y));
-        Panel::new(
-            name,
-            (0..4)
-                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
-                .collect(),
-        )
-    };
+    use muslin_core::pattern::{Panel, Pattern};
+    let square = |name: &str| Panel::rectangle(name, 0.3, 0.3);
     let pattern = Pattern {
         name: "unplaced".into(),
         panels: vec![square("front"), square("back")],
@@ -147,37 +138,16 @@ fn a_pattern_without_placement_is_refused_by_name() {
 
 #[test]
 fn a_pattern_with_stitches_but_no_placement_is_placed_round_the_body() {
-    use muslin_core::pattern::{Edge, EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::pattern::{Panel, Pattern, Stitch};
     use muslin_core::shapes::{dress_form, DressFormMeasurements};
-    use muslin_core::DVec2;
-    let square = |name: &str| {
-        let p = [(0.0, 0.0), (0.4, 0.0), (0.4, 0.5), (0.0, 0.5)].map(|(x, y)| DVec2::new(x, y));
-        Panel::new(
-            name,
-            (0..4)
-                .map(|i| Edge::straight(p[i], p[(i + 1) % 4]))
-                .collect(),
-        )
-    };
+    let square = |name: &str| Panel::rectangle(name, 0.4, 0.5);
     // A tube: the front's right side to the back's left, and back again.
-    let stitch = |name: &str, a: (usize, usize), b: (usize, usize)| Stitch {
-        name: name.into(),
-        a: EdgeRef {
-            panel: a.0,
-            edge: a.1,
-        },
-        b: EdgeRef {
-            panel: b.0,
-            edge: b.1,
-        },
-        right_wrong: false,
-    };
     let pattern = Pattern {
         name: "tube".into(),
         panels: vec![square("skirt_front"), square("skirt_back")],
         stitches: vec![
-            stitch("left", (0, 1), (1, 3)),
-            stitch("right", (1, 1), (0, 3)),
+            Stitch::new("left", (0, 1), (1, 3)),
+            Stitch::new("right", (1, 1), (0, 3)),
         ],
         ..Pattern::default()
     };
