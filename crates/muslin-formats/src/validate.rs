@@ -44,7 +44,7 @@ pub const STATIC_SETTLE: SettleCriterion = SettleCriterion {
 /// leaves forces of that order unbalanced, and a slow bending mode creeps
 /// under the settle criterion's speed: the gray-interlock cantilever at
 /// 2.5 mm read c −11.3 % at 1e-3, −1.6 % at 1e-4, −0.6 % at 1e-5 and
-/// −0.8 % at 1e-6 (3.4 s against 4.0 s for the whole secant search).
+/// −0.8 % at 1e-6 (the whole search took 3.4 s at 1e-4, 4.0 s at 1e-5).
 pub const STATIC_TOLERANCE: f64 = 1e-5;
 
 /// Step of the validation runs [s].
@@ -130,17 +130,57 @@ pub struct CantileverResult {
 /// last row as the edge reads c 8.2 % / 4.1 % short at 2.5 / 1.25 mm
 /// (first order in the spacing), taking the midpoint 0.5 % / 0.2 %.
 ///
-/// For a sheet starting at x = 0, clamped by `rows` pinned rows (three: the
+/// For a sheet starting at x = 0, clamped by three pinned rows (the
 /// one-sided bending stencils of the sheet's end row then see pinned rows
 /// only) and free for `free` [m] beyond the clamp line, returns the spacing
 /// `h` adjusted (within half a spacing over `free`) so that `free` is a
 /// whole number of steps plus the half step behind the last row, the x of
 /// the last pinned row, and the x of the clamp line.
-fn clamp_rows(spacing: f64, free: f64, rows: f64) -> (f64, f64, f64) {
+fn clamp_rows(spacing: f64, free: f64) -> (f64, f64, f64) {
     let steps = (free / spacing - 0.5).round().max(2.0);
     let h = free / (steps + 0.5);
-    let last_row = (rows - 1.0) * h;
+    let last_row = 2.0 * h;
     (h, last_row, last_row - 0.5 * h)
+}
+
+/// A settled sheet clamped along one `width` [m] edge ([`clamp_rows`]).
+struct Clamped {
+    sim: Simulation,
+    settled: bool,
+    /// The spacing, adjusted [m].
+    spacing: f64,
+    /// Length of the sheet, clamp included [m] (its free end's rest x).
+    length: f64,
+    /// Rest x of the clamp line [m].
+    edge: f64,
+}
+
+/// Settles a `width` [m] sheet, horizontal, free for `overhang` [m] beyond
+/// a clamp of three pinned rows, cut with the grain at `grain_angle` [rad]
+/// from its length.
+fn clamped(
+    fabric: &Fabric,
+    spacing: f64,
+    overhang: f64,
+    width: f64,
+    grain_angle: f64,
+) -> Result<Clamped, String> {
+    let (spacing, clamp, edge) = clamp_rows(spacing, overhang);
+    let length = edge + overhang;
+    let contour = Contour::rectangle(length, width);
+    let mut piece = Piece::new("sheet", contour.clone(), spacing);
+    piece.placement = Placement::horizontal(DVec3::ZERO);
+    piece.grain_angle = grain_angle;
+    piece.pins = Pins::Points(rest_points(&contour, spacing, |p| p.x <= clamp + 1e-9));
+    let builder = ModelBuilder::new(damped(fabric, 5.0)).piece(piece);
+    let (sim, settled) = settle(&builder, |_| {})?;
+    Ok(Clamped {
+        sim,
+        settled,
+        spacing,
+        length,
+        edge,
+    })
 }
 
 /// Angle of the tip chord of a `width` [m] strip with `overhang` [m]
@@ -154,17 +194,13 @@ fn cantilever_run(
     width: f64,
     grain_angle: f64,
 ) -> Result<CantileverRun, String> {
-    let (spacing, last_row, edge) = clamp_rows(spacing, overhang, 3.0);
-    let clamp = last_row;
-    let length = edge + overhang;
-    let contour = Contour::rectangle(length, width);
-    let mut piece = Piece::new("strip", contour.clone(), spacing);
-    piece.placement = Placement::horizontal(DVec3::ZERO);
-    piece.grain_angle = grain_angle;
-    let pins = rest_points(&contour, spacing, |p| p.x <= clamp + 1e-9);
-    piece.pins = Pins::Points(pins);
-    let builder = ModelBuilder::new(damped(fabric, 5.0)).piece(piece);
-    let (sim, settled) = settle(&builder, |_| {})?;
+    let Clamped {
+        sim,
+        settled,
+        length,
+        edge,
+        ..
+    } = clamped(fabric, spacing, overhang, width, grain_angle)?;
     let model = &sim.model;
     // The tip: the particles of the free end, mean position.
     let tip: Vec<usize> = (0..model.particle_count())
@@ -581,14 +617,13 @@ pub fn clamped_sheet(
     overhang: f64,
     width: f64,
 ) -> Result<DroopResult, String> {
-    let (spacing, clamp, edge) = clamp_rows(spacing, overhang, 3.0);
-    let length = edge + overhang;
-    let contour = Contour::rectangle(length, width);
-    let mut piece = Piece::new("sheet", contour.clone(), spacing);
-    piece.placement = Placement::horizontal(DVec3::ZERO);
-    piece.pins = Pins::Points(rest_points(&contour, spacing, |p| p.x <= clamp + 1e-9));
-    let builder = ModelBuilder::new(damped(fabric, 5.0)).piece(piece);
-    let (sim, settled) = settle(&builder, |_| {})?;
+    let Clamped {
+        sim,
+        settled,
+        spacing,
+        length,
+        edge,
+    } = clamped(fabric, spacing, overhang, width, 0.0)?;
     let model = &sim.model;
     let tip = (0..model.particle_count())
         .filter(|&i| model.rest[i].x >= length - 1e-9)
