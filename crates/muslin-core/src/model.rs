@@ -201,6 +201,11 @@ impl Model {
         gravity + self.membrane_energy(positions) + self.bending.energy(positions)
     }
 
+    /// Is `p` inside one of the closed objects?
+    pub fn inside_an_object(&self, p: DVec3) -> bool {
+        self.objects.iter().any(|o| o.contains(p))
+    }
+
     /// The largest stable leapfrog step [s], estimated for the lightest
     /// particle: symplectic Euler on `m x'' = −k x − c x'` is stable while
     /// `(h ω)² + 2 h γ < 4` with `ω² = k/m`, `γ = c/m`, so

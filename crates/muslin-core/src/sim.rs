@@ -598,7 +598,7 @@ pub fn count_penetrations(model: &Model, state: &State) -> usize {
         .into_par_iter()
         .filter(|&i| {
             let p = state.positions[i];
-            if model.objects.iter().any(|o| o.contains(p)) {
+            if model.inside_an_object(p) {
                 return true;
             }
             match state.last_contacts[i] {

@@ -191,7 +191,7 @@ pub fn step(
                     Some(hit) => corrected_position(model, &hit, x),
                     None => x,
                 };
-                if model.objects.iter().any(|o| o.contains(x)) {
+                if model.inside_an_object(x) {
                     return None; // undo the push
                 }
                 // Out of every face's thickness shell: the detection misses a
@@ -434,8 +434,7 @@ fn collide(
                 if model.inverse_mass[i] == 0.0 || !near || *x == p0 {
                     return 0usize;
                 }
-                let inside = |p: DVec3| model.objects.iter().any(|o| o.contains(p));
-                if inside(*x) && !inside(p0) {
+                if model.inside_an_object(*x) && !model.inside_an_object(p0) {
                     *x = p0;
                     *v = DVec3::ZERO;
                     *contact = None;
