@@ -227,14 +227,23 @@ struct SpatialHash {
     items: Vec<u32>,
 }
 
+/// `t.floor() as i64`, without the call into libm that `floor` is on the
+/// baseline x86-64 target (no SSE4.1): 8 % of the self-collision stage's
+/// samples. Same result for every input, infinities and NaN included.
+#[inline]
+fn floor_i64(t: f64) -> i64 {
+    let i = t as i64;
+    i.saturating_sub(((i as f64) > t) as i64)
+}
+
+#[inline]
+fn cells_of(p: DVec3, inv_cell: f64) -> [i64; 3] {
+    [p.x, p.y, p.z].map(|t| floor_i64(t * inv_cell))
+}
+
 #[inline]
 fn cell_range(b: &Aabb, inv_cell: f64) -> ([i64; 3], [i64; 3]) {
-    let lo = (b.min * inv_cell).floor();
-    let hi = (b.max * inv_cell).floor();
-    (
-        [lo.x as i64, lo.y as i64, lo.z as i64],
-        [hi.x as i64, hi.y as i64, hi.z as i64],
-    )
+    (cells_of(b.min, inv_cell), cells_of(b.max, inv_cell))
 }
 
 #[inline]
@@ -313,13 +322,8 @@ impl SpatialHash {
                         if !ba.overlaps(bb) {
                             continue;
                         }
-                        let corner = ba.min.max(bb.min) * self.inv_cell;
-                        let corner = corner.floor();
-                        let cell = [
-                            (corner.x as i64).max(lo[0]),
-                            (corner.y as i64).max(lo[1]),
-                            (corner.z as i64).max(lo[2]),
-                        ];
+                        let corner = cells_of(ba.min.max(bb.min), self.inv_cell);
+                        let cell = [0, 1, 2].map(|k| corner[k].max(lo[k]));
                         if cell == [x, y, z] {
                             f(b);
                         }
@@ -1161,4 +1165,43 @@ fn segment_crosses_triangle(p: DVec3, q: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
 pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
     (0..3).any(|k| segment_crosses_triangle(a[k], a[(k + 1) % 3], b))
         || (0..3).any(|k| segment_crosses_triangle(b[k], b[(k + 1) % 3], a))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor_i64;
+
+    #[test]
+    fn floor_without_libm_matches_floor_everywhere() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.0 - f64::EPSILON,
+            1.0 - f64::EPSILON / 2.0,
+            -1e-300,
+            2f64.powi(53) + 2.0,
+            -(2f64.powi(53) + 2.0),
+            9.3e18,
+            -9.3e18,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        // And a sweep of cell coordinates as the hash computes them.
+        let mut x = -1234.567_f64;
+        while x < 1234.0 {
+            values.push(x);
+            values.push(x * 0.1 / 0.023);
+            x += 0.173;
+        }
+        for t in values {
+            assert_eq!(floor_i64(t), t.floor() as i64, "{t:e}");
+        }
+    }
 }
