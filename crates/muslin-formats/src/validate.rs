@@ -137,10 +137,21 @@ pub struct CantileverResult {
 /// whole number of steps plus the half step behind the last row, the x of
 /// the last pinned row, and the x of the clamp line.
 fn clamp_rows(spacing: f64, free: f64) -> (f64, f64, f64) {
-    let steps = (free / spacing - 0.5).round().max(2.0);
-    let h = free / (steps + 0.5);
+    let h = free / clamp_free(1.0, clamp_steps(spacing, free));
     let last_row = 2.0 * h;
     (h, last_row, last_row - 0.5 * h)
+}
+
+/// The whole steps of `spacing` [m] nearest to a free length `free` [m]
+/// beyond the clamp line (at least 2; [`clamp_rows`]).
+fn clamp_steps(spacing: f64, free: f64) -> i64 {
+    ((free / spacing - 0.5).round() as i64).max(2)
+}
+
+/// The free length beyond the clamp line of `steps` whole steps of `h` [m]
+/// and the half step behind the last pinned row ([`clamp_rows`]).
+fn clamp_free(h: f64, steps: i64) -> f64 {
+    (steps as f64 + 0.5) * h
 }
 
 /// A settled sheet clamped along one `width` [m] edge ([`clamp_rows`]).
@@ -241,7 +252,7 @@ pub fn cantilever(
     const MAX_RUNS: usize = 24;
     let reference = measurement::bending_length(fabric.bending, fabric.density);
     let target = CANTILEVER_INCLINE_DEG;
-    let overhang = |steps: i64| (steps as f64 + 0.5) * spacing;
+    let overhang = |steps: i64| clamp_free(spacing, steps);
     let mut runs: BTreeMap<i64, CantileverRun> = Default::default();
     let run = |steps: i64, runs: &mut BTreeMap<i64, CantileverRun>| {
         if let std::collections::btree_map::Entry::Vacant(slot) = runs.entry(steps) {
@@ -263,7 +274,7 @@ pub fn cantilever(
                     .then_some(n)
             })
     };
-    let mut n = ((2.0 * reference / spacing - 0.5).round() as i64).max(2);
+    let mut n = clamp_steps(spacing, 2.0 * reference);
     let (a, b) = (run(n, &mut runs)?, run(n + 1, &mut runs)?);
     let slope = b - a;
     if !(slope.is_finite() && slope > 0.0) {
