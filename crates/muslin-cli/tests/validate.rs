@@ -73,6 +73,11 @@ fn validate_rejects_an_unknown_fabric_and_a_bad_json_path() {
         dir.path().to_str().unwrap(),
     ]));
     assert!(e.contains("expected a file path"), "{e}");
+    for bad in ["0", "-5", "50", "NaN"] {
+        let arg = format!("--cusick-spacing={bad}");
+        let e = bad_input(&muslin(&["validate", &arg]));
+        assert!(e.contains("--cusick-spacing"), "{bad}: {e}");
+    }
 }
 
 #[test]

@@ -26,6 +26,12 @@ pub struct ValidateArgs {
     /// Leave out the Cusick drape test (the slowest scene).
     #[arg(long)]
     pub no_cusick: bool,
+    /// The Cusick specimen's particle spacing in millimetres (default 5, 10
+    /// with --quick), 1 to 20: its drape coefficients are not yet
+    /// converged at 5 mm (docs/fabrics.md); 2.5 takes about 4 minutes per
+    /// fabric on a 2-core machine.
+    #[arg(long, value_name = "MM")]
+    pub cusick_spacing: Option<f64>,
 }
 
 pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
@@ -51,7 +57,7 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
     if let Some(path) = &args.json {
         check_output_file("--json", path)?;
     }
-    let plan = if args.quick {
+    let mut plan = if args.quick {
         ValidationPlan {
             cantilever_spacing: 0.005,
             cusick_spacing: 0.01,
@@ -60,6 +66,14 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
     } else {
         ValidationPlan::full()
     };
+    if let Some(mm) = args.cusick_spacing {
+        if !(1.0..=20.0).contains(&mm) {
+            return Err(CliError::input(format!(
+                "--cusick-spacing {mm}: expected a spacing in millimetres from 1 to 20"
+            )));
+        }
+        plan.cusick_spacing = mm * 1e-3;
+    }
     let mut checks = Vec::new();
     let mut print = |batch: Vec<Check>| {
         for c in &batch {
