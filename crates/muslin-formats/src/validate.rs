@@ -751,11 +751,13 @@ pub struct ValidationPlan {
 
 impl ValidationPlan {
     /// `muslin validate`'s spacings: 1.25 mm strip (20 particles across
-    /// the 25 mm strip), 5 mm Cusick, 10 mm sheet.
+    /// the 25 mm strip), 2.5 mm Cusick (its drape coefficients still move
+    /// from 5 to 2.5 mm, and their order across Petrak 2025's fabrics is
+    /// right only at 2.5: docs/fabrics.md), 10 mm sheet.
     pub fn full() -> ValidationPlan {
         ValidationPlan {
             cantilever_spacing: 0.00125,
-            cusick_spacing: 0.005,
+            cusick_spacing: 0.0025,
             sheet_spacing: 0.01,
         }
     }

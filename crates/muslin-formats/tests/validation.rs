@@ -159,19 +159,18 @@ fn cusick_drape_rises_with_bending_length() {
     }
 }
 
-/// Cusick drape on Petrak et al. 2025's six fabrics: the simulated drape
-/// coefficients in the measured order (Spearman ρ ≥ 0.8).
-///
-/// Does not pass: ρ = −0.43 at 10 mm (DC 26–37 % against 22–55 %
-/// measured), 0.54 at 5 mm. The simulated drape follows the fabrics' shear
-/// stiffness per weight (ρ 0.77 against it at 10 mm) more than their
-/// bending length (docs/fabrics.md).
+/// Cusick drape on Petrak et al. 2025's six fabrics at 2.5 mm (11 510
+/// particles): the simulated drape coefficients in the measured order
+/// (Spearman ρ ≥ 0.8). Passes: ρ 0.83 (DC 19–36 % against 22–55 %
+/// measured). At 5 mm ρ is 0.54 and at 10 mm −0.43: the coarse meshes
+/// drape the fabrics of stiff shear too little (M2: 36.6 / 34.1 / 19.3 % at
+/// 10 / 5 / 2.5 mm), docs/fabrics.md.
 #[test]
-#[ignore = "fails: Spearman -0.43 (10 mm) / 0.54 (5 mm); the simulated DC follows shear per weight, not the measured order"]
+#[ignore = "slow: about 25 minutes on 2 cores (six discs at 2.5 mm); run with --include-ignored"]
 fn cusick_drape_order_matches_petrak2025() {
     let (mut simulated, mut measured) = (Vec::new(), Vec::new());
     for p in &PETRAK2025 {
-        let r = validate::cusick(&p.fabric().fabric, 0.01).unwrap();
+        let r = validate::cusick(&p.fabric().fabric, 0.0025).unwrap();
         println!(
             "{}: DC {:.1} % (measured {:.1} %), {} nodes",
             p.id, r.drape_coefficient_pct, p.drape_measured_pct, r.nodes

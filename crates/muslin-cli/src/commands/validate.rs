@@ -16,7 +16,7 @@ pub struct ValidateArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Coarser spacings (5 mm strip, 10 mm Cusick, 20 mm sheet): a minute
-    /// instead of twelve on a 2-core machine.
+    /// instead of about 35 on a 2-core machine.
     #[arg(long)]
     pub quick: bool,
     /// Run the cantilever and hanging-sheet scenes on these library fabrics
@@ -26,10 +26,10 @@ pub struct ValidateArgs {
     /// Leave out the Cusick drape test (the slowest scene).
     #[arg(long)]
     pub no_cusick: bool,
-    /// The Cusick specimen's particle spacing in millimetres (default 5, 10
-    /// with --quick), 1 to 20: its drape coefficients are not yet
-    /// converged at 5 mm (docs/fabrics.md); 2.5 takes about 4 minutes per
-    /// fabric on a 2-core machine.
+    /// The Cusick specimen's particle spacing in millimetres (default 2.5,
+    /// 10 with --quick), 1 to 20: its drape coefficients still change from
+    /// 5 to 2.5 mm (docs/fabrics.md); 2.5 takes 2½–6 minutes per fabric on
+    /// a 2-core machine.
     #[arg(long, value_name = "MM")]
     pub cusick_spacing: Option<f64>,
 }
