@@ -168,9 +168,11 @@ fn cusick_drape_rises_with_bending_length() {
 #[test]
 #[ignore = "slow: about 25 minutes on 2 cores (six discs at 2.5 mm); run with --include-ignored"]
 fn cusick_drape_order_matches_petrak2025() {
+    // The spacing `muslin validate` runs the discs at.
+    let spacing = validate::ValidationPlan::full().cusick_spacing;
     let (mut simulated, mut measured) = (Vec::new(), Vec::new());
     for p in &PETRAK2025 {
-        let r = validate::cusick(&p.fabric().fabric, 0.0025).unwrap();
+        let r = validate::cusick(&p.fabric().fabric, spacing).unwrap();
         println!(
             "{}: DC {:.1} % (measured {:.1} %), {} nodes",
             p.id, r.drape_coefficient_pct, p.drape_measured_pct, r.nodes

@@ -16,7 +16,7 @@ pub struct ValidateArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Coarser spacings (5 mm strip, 10 mm Cusick, 20 mm sheet): a minute
-    /// instead of about 35 on a 2-core machine.
+    /// instead of about 40 on a 2-core machine.
     #[arg(long)]
     pub quick: bool,
     /// Run the cantilever and hanging-sheet scenes on these library fabrics
