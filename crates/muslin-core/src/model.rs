@@ -475,7 +475,113 @@ fn add_seams(
         out.lengths.push(seam.lengths);
         out.starts.push(out.pairs.len() as u32);
     }
+    if sewing.gather {
+        ease_long_edges(model);
+    }
     Ok(())
+}
+
+/// Eases each seam's longer edge into the shorter, as a gathering stitch
+/// does: the thread holds the long edge at the short edge's length, and the
+/// fabric beyond it is free to fold. The triangles touching the longer
+/// edge get their rest shape shortened along the edge by the ratio of the
+/// two lengths, so that the seam can close without compressing the whole
+/// panel's edge (a 2:1 sleeve cap meets a compression of 50 % otherwise,
+/// which no bounded pull overcomes) and the gathered fullness shows as
+/// folds in the rows beyond. Seams within 0.1 % of equal are left alone.
+fn ease_long_edges(model: &mut Model) {
+    let seams = &model.seams;
+    // Per particle: the triangles around it.
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); model.rest.len()];
+    for (t, m) in model.membranes.iter().enumerate() {
+        for &v in &m.vertices {
+            around[v as usize].push(t as u32);
+        }
+    }
+    // Per triangle: the product of its shortenings, as (tangent, factor)
+    // applied in seam order.
+    let mut scalings: Vec<(u32, DVec2, f64)> = Vec::new();
+    for s in 0..seams.len() {
+        let [la, lb] = seams.lengths[s];
+        let (long, ratio) = if la >= lb { (0, la / lb) } else { (1, lb / la) };
+        if !(ratio.is_finite() && ratio > 1.001) {
+            continue;
+        }
+        let range = seams.starts[s] as usize..seams.starts[s + 1] as usize;
+        let mut edge: Vec<u32> = seams.pairs[range].iter().map(|p| p[long]).collect();
+        edge.dedup();
+        if edge.len() < 2 {
+            continue;
+        }
+        for (k, &i) in edge.iter().enumerate() {
+            let (prev, next) = (edge[k.saturating_sub(1)], edge[(k + 1).min(edge.len() - 1)]);
+            let tangent =
+                (model.rest[next as usize] - model.rest[prev as usize]).normalize_or_zero();
+            if tangent == DVec2::ZERO {
+                continue;
+            }
+            for &t in &around[i as usize] {
+                scalings.push((t, tangent, 1.0 / ratio));
+            }
+        }
+    }
+    // Each triangle once per seam edge it touches, with the mean tangent of
+    // its vertices on that edge.
+    scalings.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.total_cmp(&b.2)));
+    let mut k = 0;
+    while k < scalings.len() {
+        let (t, _, factor) = scalings[k];
+        let mut tangent = DVec2::ZERO;
+        while k < scalings.len() && scalings[k].0 == t && scalings[k].2 == factor {
+            let d = scalings[k].1;
+            tangent += if tangent.dot(d) < 0.0 { -d } else { d };
+            k += 1;
+        }
+        let tangent = tangent.normalize_or_zero();
+        if tangent == DVec2::ZERO {
+            continue;
+        }
+        let m = &mut model.membranes[t as usize];
+        let [i0, i1, i2] = m.vertices.map(|i| model.rest[i as usize]);
+        // The rest edges in pattern and in warp/weft coordinates: the
+        // tangent goes from the one to the other by E_m E_p⁻¹.
+        let (p1, p2) = (i1 - i0, i2 - i0);
+        let det_p = p1.x * p2.y - p2.x * p1.y;
+        let [b00, b01, b10, b11] = m.rest_inverse;
+        let det_b = b00 * b11 - b01 * b10;
+        if det_p == 0.0 || det_b == 0.0 {
+            continue;
+        }
+        // E_m = B⁻¹ (columns d1, d2).
+        let e_m = [b11 / det_b, -b01 / det_b, -b10 / det_b, b00 / det_b];
+        let ep_inv = [p2.y / det_p, -p2.x / det_p, -p1.y / det_p, p1.x / det_p];
+        let r = [
+            e_m[0] * ep_inv[0] + e_m[1] * ep_inv[2],
+            e_m[0] * ep_inv[1] + e_m[1] * ep_inv[3],
+            e_m[2] * ep_inv[0] + e_m[3] * ep_inv[2],
+            e_m[2] * ep_inv[1] + e_m[3] * ep_inv[3],
+        ];
+        let tm = DVec2::new(
+            r[0] * tangent.x + r[1] * tangent.y,
+            r[2] * tangent.x + r[3] * tangent.y,
+        )
+        .normalize_or_zero();
+        // B' = B S⁻¹, S = I + (f − 1) t tᵀ: S⁻¹ = I + (1/f − 1) t tᵀ.
+        let g = 1.0 / factor - 1.0;
+        let s_inv = [
+            1.0 + g * tm.x * tm.x,
+            g * tm.x * tm.y,
+            g * tm.x * tm.y,
+            1.0 + g * tm.y * tm.y,
+        ];
+        m.rest_inverse = [
+            b00 * s_inv[0] + b01 * s_inv[2],
+            b00 * s_inv[1] + b01 * s_inv[3],
+            b10 * s_inv[0] + b11 * s_inv[2],
+            b10 * s_inv[1] + b11 * s_inv[3],
+        ];
+        m.area *= factor;
+    }
 }
 
 /// Edges of one piece (each once) and its bending stencils.

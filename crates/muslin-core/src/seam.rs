@@ -56,11 +56,18 @@ pub struct Sewing {
     /// seams still open: they keep pulling (bounded), under gravity, and are
     /// reported with their gaps.
     pub max_sewing_time: f64,
+    /// A seam's longer edge is eased into the shorter, as a gathering
+    /// stitch holds it: the rest shape of the triangles along the longer
+    /// edge is shortened along the edge by the ratio of the two lengths
+    /// ([`crate::model`]). Off: the longer edge must be compressed to close
+    /// (measured: sleeve caps 2:1 on GarmentCodeData samples stayed
+    /// 60–150 mm open).
+    pub gather: bool,
 }
 
 impl Default for Sewing {
-    /// 5 % pull, ×1, 3 mm (the assembly issue's closed-seam tolerance),
-    /// weightless sewing for at most 3 s.
+    /// 20 % pull, ×1, 3 mm (the assembly issue's closed-seam tolerance),
+    /// weightless sewing for at most 3 s, longer edges gathered.
     fn default() -> Self {
         Sewing {
             pull_strain: 0.2,
@@ -72,6 +79,7 @@ impl Default for Sewing {
             damping_while_sewing: 4.0,
             frictionless_sewing: true,
             max_sewing_time: 3.0,
+            gather: true,
         }
     }
 }

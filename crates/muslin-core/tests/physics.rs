@@ -344,3 +344,56 @@ fn regression_particle_pushed_out_of_one_face_stays_in_a_neighbours_layer() {
         }
     }
 }
+
+/// A 0.4 m edge sewn to a 0.2 m one (a gather 2:1, as the sleeve caps of
+/// GarmentCodeData samples are) closes: the longer edge is eased in. With
+/// gathering off the seam stays open — its pull cannot compress the long
+/// edge by half.
+#[test]
+fn a_two_to_one_gathered_seam_closes() {
+    use muslin_core::assembly::{assemble_with, SeamChain};
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern};
+    use muslin_core::solver::Integrator;
+    let gap = |gather: bool| {
+        let pattern = Pattern {
+            panels: vec![
+                Panel::rectangle("skirt", 0.4, 0.2),
+                Panel::rectangle("band", 0.2, 0.05),
+            ],
+            ..Pattern::default()
+        };
+        // The skirt's top (edge 2) to the band's bottom (edge 0).
+        let chain = SeamChain {
+            name: "waist".into(),
+            a: vec![EdgeRef { panel: 0, edge: 2 }],
+            b: vec![EdgeRef { panel: 1, edge: 0 }],
+            right_wrong: false,
+        };
+        let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
+        // Side by side in a vertical plane, the band 3 cm over the skirt.
+        a.pieces[0].placement.position = DVec3::new(-0.2, 1.0, 0.0);
+        a.pieces[1].placement.position = DVec3::new(-0.1, 1.23, 0.0);
+        let mut builder = ModelBuilder::new(Fabric::default());
+        builder.pieces = a.pieces;
+        builder.seams = a.seams;
+        builder.sewing.gather = gather;
+        let mut sim = Simulation::new(builder.build().unwrap(), 1.0 / 60.0);
+        sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+        sim.run(120, |_| {});
+        assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+        sim.report().seams[0].gap_m
+    };
+    let (on, off) = (gap(true), gap(false));
+    println!(
+        "gap after 2 s: {:.1} mm gathered, {:.1} mm not",
+        1e3 * on,
+        1e3 * off
+    );
+    assert!(on <= 0.003, "the gathered seam is {:.1} mm open", 1e3 * on);
+    assert!(
+        off > 0.003,
+        "without gathering the seam closed too ({:.1} mm)",
+        1e3 * off
+    );
+}

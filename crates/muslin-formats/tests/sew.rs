@@ -84,12 +84,11 @@ fn garmentcodedata_samples_assemble_on_mean_all() {
     assert_assembled(&sample("rand_14JTBA2OBL"), 1.0);
 }
 
-/// Passed until the bending energy charged saddles (docs/fabrics.md,
-/// cantilever): the trousers' crotch is doubly curved, and at 2 cm and
-/// 1/60 s its right inseam `pant_f_r:6/pant_b_r:1` now stays 13.7 mm open
-/// (every seam closes at 1/100 s). An open finding of the assembly issue.
+/// Trousers with a strapless top. Failed from the saddle-charging bending
+/// energy on (the right inseam `pant_f_r:6/pant_b_r:1`, 10 % longer on one
+/// side, stayed 13.7 mm open at 1/60 s) until seams eased their longer
+/// edge in.
 #[test]
-#[ignore = "fails since the saddle-charging bending energy: one inseam 13.7 mm open at 1/60 s (closes at 1/100 s)"]
 fn garmentcodedata_trousers_rand_30g6xuundi_assemble_on_mean_all() {
     assert_assembled(&sample("rand_30G6XUUNDI"), 1.0);
 }
