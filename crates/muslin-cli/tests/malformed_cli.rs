@@ -246,3 +246,26 @@ fn sew_rejects_a_bad_spacing_before_reading_anything() {
     ]);
     assert_rejected(&run, "--spacing", &out);
 }
+
+#[test]
+fn sew_rejects_an_unknown_fabric_naming_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "x").unwrap();
+    let run = muslin(&[
+        "sew",
+        "missing.json",
+        "--body",
+        "missing.obj",
+        "--fabric",
+        "tweed",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_rejected(
+        &run,
+        "--fabric: unknown fabric \"tweed\"; expected one of: cotton",
+        &out,
+    );
+}

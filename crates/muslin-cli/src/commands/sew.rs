@@ -40,10 +40,28 @@ pub struct SewArgs {
     /// pass through each other).
     #[arg(long)]
     pub no_self_collision: bool,
+    /// The fabric, by its name in the library (`muslin fabrics` lists
+    /// them; default: the measured interlock `wang2011/gray-interlock`).
+    #[arg(long, value_name = "NAME")]
+    pub fabric: Option<String>,
 }
 
 pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
+    let fabric = match &args.fabric {
+        Some(name) => {
+            muslin_core::library::find(name)
+                .ok_or_else(|| {
+                    CliError::input(format!(
+                        "--fabric: unknown fabric \"{name}\"; expected one of: {}",
+                        muslin_core::library::names().join(", ")
+                    ))
+                })?
+                .fabric
+        }
+        None => muslin_formats::sew::sewing_fabric(),
+    };
     let options = SewOptions {
+        fabric,
         spacing: positive("--spacing", args.spacing, "m")?,
         dt: positive("--dt", args.dt, "s")?,
         max_time: positive("--max-time", args.max_time, "s")?,
