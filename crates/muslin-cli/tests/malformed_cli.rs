@@ -228,8 +228,9 @@ fn sew_rejects_a_malformed_pattern_with_its_file_and_line() {
     assert_rejected(&run, "broken_specification.json:", &out);
 }
 
-#[test]
-fn sew_rejects_a_bad_spacing_before_reading_anything() {
+/// `muslin sew` of missing files with one bad option: refused before
+/// anything is read, naming `expected`, the output folder untouched.
+fn assert_sew_option_rejected(option: &str, value: &str, expected: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     std::fs::create_dir(&out).unwrap();
@@ -239,33 +240,24 @@ fn sew_rejects_a_bad_spacing_before_reading_anything() {
         "missing.json",
         "--body",
         "missing.obj",
-        "--spacing",
-        "0",
+        option,
+        value,
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_rejected(&run, "--spacing", &out);
+    assert_rejected(&run, expected, &out);
+}
+
+#[test]
+fn sew_rejects_a_bad_spacing_before_reading_anything() {
+    assert_sew_option_rejected("--spacing", "0", "--spacing");
 }
 
 #[test]
 fn sew_rejects_an_unknown_fabric_naming_the_library() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    std::fs::create_dir(&out).unwrap();
-    std::fs::write(out.join("keep.txt"), "x").unwrap();
-    let run = muslin(&[
-        "sew",
-        "missing.json",
-        "--body",
-        "missing.obj",
+    assert_sew_option_rejected(
         "--fabric",
         "tweed",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_rejected(
-        &run,
         "--fabric: unknown fabric \"tweed\"; expected one of: cotton",
-        &out,
     );
 }

@@ -78,10 +78,23 @@ fn sample(name: &str) -> String {
     format!("patterns/garmentcodedata/{name}/{name}_specification.json")
 }
 
+/// The GarmentCodeData samples that assemble at 2 cm with the interlock
+/// (self-collision off): trousers on a fitted waistband, a pencil skirt, a
+/// godet skirt on a straight waistband, a fitted shirt. Of the 30 samples
+/// here the others do not yet (docs/benchmarks.md, "GarmentCodeData
+/// samples"): shirts and dresses slide off the shoulders during the
+/// weightless sewing stage, loose-waisted skirts of the soft knit slide off
+/// the hips, some sleeve and waistband side seams stay open.
 #[test]
 fn garmentcodedata_samples_assemble_on_mean_all() {
-    // A lower-body sample: on the waist.
-    assert_assembled(&sample("rand_14JTBA2OBL"), 1.0);
+    for (name, min_top) in [
+        ("rand_14JTBA2OBL", 1.0),
+        ("rand_6YR5QJ6KOY", 1.0),
+        ("rand_7W3LZED1C2", 1.0),
+        ("rand_8PETK28LAN", 1.38),
+    ] {
+        assert_assembled(&sample(name), min_top);
+    }
 }
 
 /// Trousers with a strapless top. Failed from the saddle-charging bending
