@@ -3,8 +3,9 @@
 //! Each panel's outline is sampled edge by edge at the particle spacing,
 //! except that the two edges of a stitch get the same number of samples,
 //! the count of the longer one (GarmentCode's own rule), so their particles
-//! pair one to one and a difference in length (ease) is spread evenly along
-//! the seam. A stitch's pairs run over both edges' end points as well:
+//! pair one to one and a difference in length (ease, gathers) is spread
+//! evenly along the seam — the model builder eases the longer edge in
+//! ([`crate::seam::Sewing::gather`]). A stitch's pairs run over both edges' end points as well:
 //! by default the end of edge `a` meets the start of edge `b` (right side to
 //! right side); with `right_wrong` start meets start.
 //!

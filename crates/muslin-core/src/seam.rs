@@ -1,6 +1,7 @@
 //! Seams: the particles of two sewn edges, paired one to one (both edges are
 //! sampled with the same count, so a difference in length — ease — spreads
-//! evenly along the seam), pulled together and then held.
+//! evenly along the seam, and the longer edge is eased in: [`Sewing::gather`]),
+//! pulled together and then held.
 //!
 //! Each pair `(a, b)` is a zero-length spring of stiffness `k` [N/m]
 //! between the two particles. While the seam is open its force is bounded:
