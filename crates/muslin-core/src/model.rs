@@ -158,6 +158,8 @@ pub struct Model {
     pub self_collision: Option<ClothCollision>,
     /// What the untangling of the initial placement did.
     pub untangle: UntangleReport,
+    /// Particles placed inside a closed object and moved out of it at build.
+    pub pushed_out: usize,
 }
 
 impl Model {
@@ -319,6 +321,7 @@ impl ModelBuilder {
             objects: Vec::new(),
             self_collision: None,
             untangle: UntangleReport::default(),
+            pushed_out: 0,
         };
         self.sewing.validate().map_err(ModelError::Sewing)?;
         let mut outline_counts = Vec::with_capacity(self.pieces.len());
@@ -407,6 +410,7 @@ impl ModelBuilder {
                 travel,
             ));
         }
+        model.pushed_out = push_out_of_objects(&mut model);
         if let Some(cloth) = &model.self_collision {
             let (positions, report) = crate::cloth::untangle(&model, cloth);
             model.initial_positions = positions;
@@ -414,6 +418,40 @@ impl ModelBuilder {
         }
         Ok(model)
     }
+}
+
+/// Moves the particles that start inside a closed object out of it, each to
+/// the fabric thickness beyond its closest point on the object, and returns
+/// how many moved. A pattern's own placement can cut into the body
+/// (GarmentCodeData's flat back panels into the buttocks: 23 particles of
+/// rand_3W3DXKRE0V), and the collision stages keep a particle on the side
+/// it came from, so one that starts inside stays inside.
+fn push_out_of_objects(model: &mut Model) -> usize {
+    let thickness = model.fabric.thickness;
+    let mut moved = 0;
+    for x in model.initial_positions.iter_mut() {
+        for o in &model.objects {
+            if !o.contains(*x) {
+                continue;
+            }
+            let Some(q) = [0.05, 0.2, 1.0]
+                .into_iter()
+                .find_map(|r| o.closest_within(*x, r))
+            else {
+                continue;
+            };
+            let out = (q - *x).normalize_or_zero();
+            if out == DVec3::ZERO {
+                continue;
+            }
+            // Beyond the surface; further where a fold of it is near.
+            if let Some(k) = (1..=4).find(|&k| !o.contains(q + out * (thickness * k as f64))) {
+                *x = q + out * (thickness * k as f64);
+                moved += 1;
+            }
+        }
+    }
+    moved
 }
 
 /// Resolves the seams' outline points to particles and sets their springs.

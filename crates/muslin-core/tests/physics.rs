@@ -397,3 +397,30 @@ fn a_two_to_one_gathered_seam_closes() {
         1e3 * off
     );
 }
+
+/// A cloth placed through a sphere (as a pattern's own placement can cut
+/// into the body) starts outside it: the builder moves the particles inside
+/// out to the thickness, and none is inside after the drape.
+#[test]
+fn a_cloth_placed_through_the_object_starts_and_ends_outside_it() {
+    let sphere = shapes::sphere_with_faces(0.2, 2000);
+    // A vertical square cutting 3 cm into the sphere's front.
+    let mut p = Piece::new("cloth", Contour::rectangle(0.6, 0.6), 0.02);
+    p.placement = Placement {
+        position: DVec3::new(-0.3, -0.3, 0.17),
+        rotation: DQuat::IDENTITY,
+    };
+    let model = ModelBuilder::new(Fabric::default())
+        .piece(p)
+        .object("sphere", sphere)
+        .build()
+        .unwrap();
+    assert!(model.pushed_out > 20, "moved {}", model.pushed_out);
+    let inside = |x: &[DVec3]| x.iter().filter(|&&q| model.inside_an_object(q)).count();
+    assert_eq!(inside(&model.initial_positions), 0);
+    let dt = model.stable_step_estimate();
+    let mut sim = Simulation::new(model.clone(), dt);
+    sim.run((0.5 / dt) as u64, |_| {});
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    assert_eq!(sim.penetrations(), 0);
+}

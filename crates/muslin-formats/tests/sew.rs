@@ -79,8 +79,10 @@ fn sample(name: &str) -> String {
 }
 
 /// The GarmentCodeData samples that assemble at 2 cm with the interlock
-/// (self-collision off): trousers on a fitted waistband, a pencil skirt, a
-/// godet skirt on a straight waistband, a fitted shirt. Of the 30 samples
+/// (self-collision off): trousers on a fitted waistband, a pencil skirt,
+/// a godet skirt on a straight waistband, a fitted shirt, and two circle
+/// skirts on waistbands whose back panels GarmentCode places cutting into
+/// the body (moved out at build: `Model::pushed_out`). Of the 30 samples
 /// here the others do not yet (docs/benchmarks.md, "GarmentCodeData
 /// samples"): shirts and dresses slide off the shoulders during the
 /// weightless sewing stage, loose-waisted skirts of the soft knit slide off
@@ -89,9 +91,11 @@ fn sample(name: &str) -> String {
 fn garmentcodedata_samples_assemble_on_mean_all() {
     for (name, min_top) in [
         ("rand_14JTBA2OBL", 1.0),
+        ("rand_3W3DXKRE0V", 1.0),
         ("rand_6YR5QJ6KOY", 1.0),
         ("rand_7W3LZED1C2", 1.0),
         ("rand_8PETK28LAN", 1.38),
+        ("rand_8TL4C2FDT9", 1.0),
     ] {
         assert_assembled(&sample(name), min_top);
     }
