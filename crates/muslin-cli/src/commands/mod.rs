@@ -163,6 +163,17 @@ pub fn check_blow_up(outcome: &Outcome) -> Result<(), CliError> {
     }
 }
 
+/// The library fabric `name` given to `--fabric`, or a bad-input error
+/// listing the names.
+pub fn library_fabric(name: &str) -> Result<muslin_core::library::LibraryFabric, CliError> {
+    muslin_core::library::find(name).ok_or_else(|| {
+        CliError::input(format!(
+            "--fabric: unknown fabric \"{name}\"; expected one of: {}",
+            muslin_core::library::names().join(", ")
+        ))
+    })
+}
+
 /// A positive, finite option value, or a usage error naming the option.
 pub fn positive(option: &str, value: f64, unit: &str) -> Result<f64, CliError> {
     if value.is_finite() && value > 0.0 {

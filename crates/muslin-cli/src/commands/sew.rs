@@ -5,7 +5,9 @@
 //! most 10 s simulated). Same outputs as `muslin run`, with per-seam
 //! results in report.json `seams`.
 
-use super::{check_blow_up, positive, say, simulate, summary_line, Common, SolidArgs};
+use super::{
+    check_blow_up, library_fabric, positive, say, simulate, summary_line, Common, SolidArgs,
+};
 use crate::error::CliError;
 use muslin_formats::sew::{sew_scene, SewOptions};
 use muslin_formats::{read_pattern, read_solid};
@@ -48,16 +50,7 @@ pub struct SewArgs {
 
 pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
     let fabric = match &args.fabric {
-        Some(name) => {
-            muslin_core::library::find(name)
-                .ok_or_else(|| {
-                    CliError::input(format!(
-                        "--fabric: unknown fabric \"{name}\"; expected one of: {}",
-                        muslin_core::library::names().join(", ")
-                    ))
-                })?
-                .fabric
-        }
+        Some(name) => library_fabric(name)?.fabric,
         None => muslin_formats::sew::sewing_fabric(),
     };
     let options = SewOptions {

@@ -3,6 +3,7 @@
 //! `muslin_formats::validate` and docs/fabrics.md), one line per scene and
 //! fabric: simulated value, reference, relative error, verdict.
 
+use super::library_fabric;
 use crate::error::CliError;
 use muslin_core::library::{self, LibraryFabric};
 use muslin_formats::validate::{self, Check, ValidationPlan};
@@ -44,14 +45,7 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), CliError> {
     } else {
         args.fabric
             .iter()
-            .map(|name| {
-                library::find(name).ok_or_else(|| {
-                    CliError::input(format!(
-                        "--fabric: unknown fabric \"{name}\"; expected one of: {}",
-                        library::names().join(", ")
-                    ))
-                })
-            })
+            .map(|name| library_fabric(name))
             .collect::<Result<_, _>>()?
     };
     if let Some(path) = &args.json {
