@@ -389,6 +389,9 @@ impl ModelBuilder {
         }
         add_seams(&mut model, &self.seams, &outline_counts, &self.sewing)?;
         build_gather(&mut model);
+        if self.sewing.gather {
+            ease_long_edges(&mut model);
+        }
         if let Some(settings) = self.self_collision {
             settings.validate().map_err(ModelError::SelfCollision)?;
             model.self_collision = Some(ClothCollision::new(&model, settings));
@@ -513,9 +516,6 @@ fn add_seams(
         out.lengths.push(seam.lengths);
         out.starts.push(out.pairs.len() as u32);
     }
-    if sewing.gather {
-        ease_long_edges(model);
-    }
     Ok(())
 }
 
@@ -527,17 +527,10 @@ fn add_seams(
 /// panel's edge (a 2:1 sleeve cap meets a compression of 50 % otherwise,
 /// which no bounded pull overcomes) and the gathered fullness shows as
 /// folds in the rows beyond. Seams within 0.1 % of equal are left alone.
+/// Needs the gather's corner lists ([`build_gather`]).
 fn ease_long_edges(model: &mut Model) {
-    let seams = &model.seams;
-    // Per particle: the triangles around it.
-    let mut around: Vec<Vec<u32>> = vec![Vec::new(); model.rest.len()];
-    for (t, m) in model.membranes.iter().enumerate() {
-        for &v in &m.vertices {
-            around[v as usize].push(t as u32);
-        }
-    }
-    // Per triangle: the product of its shortenings, as (tangent, factor)
-    // applied in seam order.
+    let (seams, g) = (&model.seams, &model.gather);
+    // (triangle, edge tangent at one of its vertices, shortening factor).
     let mut scalings: Vec<(u32, DVec2, f64)> = Vec::new();
     for s in 0..seams.len() {
         let [la, lb] = seams.lengths[s];
@@ -558,36 +551,34 @@ fn ease_long_edges(model: &mut Model) {
             if tangent == DVec2::ZERO {
                 continue;
             }
-            for &t in &around[i as usize] {
-                scalings.push((t, tangent, 1.0 / ratio));
+            let i = i as usize;
+            for &c in &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize] {
+                scalings.push((c / 3, tangent, 1.0 / ratio));
             }
         }
     }
     // Each triangle once per seam edge it touches, with the mean tangent of
     // its vertices on that edge.
     scalings.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.total_cmp(&b.2)));
-    let mut k = 0;
-    while k < scalings.len() {
-        let (t, _, factor) = scalings[k];
-        let mut tangent = DVec2::ZERO;
-        while k < scalings.len() && scalings[k].0 == t && scalings[k].2 == factor {
-            let d = scalings[k].1;
-            tangent += if tangent.dot(d) < 0.0 { -d } else { d };
-            k += 1;
-        }
-        let tangent = tangent.normalize_or_zero();
-        if tangent == DVec2::ZERO {
-            continue;
-        }
+    for group in scalings.chunk_by(|a, b| a.0 == b.0 && a.2 == b.2) {
+        let (t, _, factor) = group[0];
+        let tangent = group
+            .iter()
+            .fold(DVec2::ZERO, |sum, &(_, d, _)| {
+                sum + if sum.dot(d) < 0.0 { -d } else { d }
+            })
+            .normalize_or_zero();
         let m = &mut model.membranes[t as usize];
         let [i0, i1, i2] = m.vertices.map(|i| model.rest[i as usize]);
         // The rest edges in pattern and in warp/weft coordinates: the
-        // tangent goes from the one to the other by E_m E_p⁻¹.
+        // tangent goes from the one to the other by E_m E_p⁻¹. (Written
+        // out rather than with glam's DMat2, whose inverse multiplies by
+        // the reciprocal determinant: the same to rounding, other bits.)
         let (p1, p2) = (i1 - i0, i2 - i0);
         let det_p = p1.x * p2.y - p2.x * p1.y;
         let [b00, b01, b10, b11] = m.rest_inverse;
         let det_b = b00 * b11 - b01 * b10;
-        if det_p == 0.0 || det_b == 0.0 {
+        if tangent == DVec2::ZERO || det_p == 0.0 || det_b == 0.0 {
             continue;
         }
         // E_m = B⁻¹ (columns d1, d2).
