@@ -11,6 +11,12 @@
 //!
 //! Panels go where the pattern puts them ([`Panel::placement`]) or, without
 //! one, where [`crate::placement`] arranges them around the body.
+//!
+//! Edges labelled as where the garment sits on the body ([`HELD_LABELS`]:
+//! GarmentCode's `lower_interface`, the waist of a skirt or trousers, and
+//! `strapless_top`) are held where they were placed while the garment is
+//! sewn ([`crate::seam::Sewing::hold`]), as GarmentCode's own simulator
+//! holds them: the pieces sewn to a waist come to it, not it to them.
 
 use crate::pattern::{EdgeRef, Pattern, PatternError};
 use crate::piece::{Contour, Piece};
@@ -26,7 +32,14 @@ pub struct Assembly {
     pub seams: Vec<SeamSpec>,
     /// Panels without a placement of their own (the caller places them).
     pub unplaced: Vec<usize>,
+    /// The outline points of the edges labelled with one of
+    /// [`HELD_LABELS`], in panel and outline order.
+    pub held: Vec<OutlinePoint>,
 }
+
+/// Edge labels of the lines where a garment sits on the body: GarmentCode's
+/// `lower_interface` (a skirt's or trousers' waist) and `strapless_top`.
+pub const HELD_LABELS: [&str; 2] = ["lower_interface", "strapless_top"];
 
 /// A seam between two runs of edges (several edges in a row per side,
 /// e.g. a waist across darts). Each side runs through its edges in the
@@ -194,6 +207,7 @@ pub fn assemble_with(
     // Per panel, per edge: the index of its first outline point.
     let mut edge_starts: Vec<Vec<usize>> = Vec::with_capacity(pattern.panels.len());
     let mut unplaced = Vec::new();
+    let mut held = Vec::new();
     for (p, panel) in pattern.panels.iter().enumerate() {
         let mut outer = Vec::new();
         let mut starts = Vec::with_capacity(panel.edges.len() + 1);
@@ -206,6 +220,25 @@ pub fn assemble_with(
             outer.extend(edge.sample_n(n));
         }
         starts.push(outer.len());
+        let total = outer.len();
+        for (e, edge) in panel.edges.iter().enumerate() {
+            if edge
+                .label
+                .as_deref()
+                .is_some_and(|l| HELD_LABELS.contains(&l))
+            {
+                // The edge's points and its end point (the next edge's first).
+                for point in starts[e]..=starts[e + 1] {
+                    let at = OutlinePoint {
+                        piece: p,
+                        point: point % total,
+                    };
+                    if !held.contains(&at) {
+                        held.push(at);
+                    }
+                }
+            }
+        }
         let holes = panel
             .holes
             .iter()
@@ -281,6 +314,7 @@ pub fn assemble_with(
         pieces,
         seams,
         unplaced,
+        held,
     })
 }
 

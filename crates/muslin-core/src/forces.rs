@@ -1,8 +1,9 @@
 //! Forces on every particle (method.md, "Fabric model"):
 //! `F = m g − C r' + Σ F_kl + F_air`, with the internal interactions of
 //! [`crate::model::Membrane`] (stretch, shear, their damping) and
-//! [`crate::model::Bending`] (bending), air drag per triangle, and the
-//! seams' sewing springs ([`crate::seam`]).
+//! [`crate::model::Bending`] (bending), air drag per triangle, the
+//! seams' sewing springs ([`crate::seam`]), and while sewing the springs
+//! that hold a pattern's waist where it was placed ([`Model::hold`]).
 //!
 //! Elements write their corner forces into a buffer in parallel; each
 //! particle then sums its own entries in a fixed order. No atomics, no
@@ -43,6 +44,8 @@ pub struct Surroundings {
     pub damping: f64,
     /// Friction against the objects.
     pub friction: Friction,
+    /// Whether the held particles ([`Model::hold`]) are held.
+    pub hold: bool,
 }
 
 impl Surroundings {
@@ -58,12 +61,14 @@ impl Surroundings {
                 } else {
                     model.fabric.friction
                 },
+                hold: !model.hold.is_empty(),
             }
         } else {
             Surroundings {
                 gravity: model.gravity,
                 damping: model.fabric.damping,
                 friction: model.fabric.friction,
+                hold: false,
             }
         }
     }
@@ -141,7 +146,10 @@ pub fn compute_forces(
         .with_min_len(job_len(bending.len()))
         .for_each(|(k, d)| *d = bending.curvature_vector(k, positions));
     let Surroundings {
-        gravity, damping, ..
+        gravity,
+        damping,
+        hold,
+        ..
     } = around;
     // Seams (few pairs: one pass on this thread).
     let seams = &model.seams;
@@ -170,6 +178,9 @@ pub fn compute_forces(
             }
             for &(p, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize] {
                 sum += seam[p as usize] * sign;
+            }
+            if hold {
+                sum -= (positions[i] - model.initial_positions[i]) * model.hold[i];
             }
             *f = sum;
         });

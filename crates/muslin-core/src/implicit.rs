@@ -21,6 +21,8 @@
 //!   `Σ_k w wᵀ ⊗ I` is exact and constant, applied through the stencils.
 //! * Seams: each pair's Jacobian `J` ([`crate::seam::Seams::pair_force`])
 //!   enters as `[J −J; −J J]`.
+//! * Holds ([`Model::hold`]): while sewing, a held particle's spring to its
+//!   initial position adds `k I` to its diagonal.
 //! * Medium damping `C = damping × m` joins the diagonal; air drag stays
 //!   explicit in `f₀` (its Jacobian is small beside the mass at drape speeds).
 //! * Pins and contacts are constraints on `Δv` (BW98's filter): a pinned
@@ -343,7 +345,10 @@ pub(crate) fn integrate(
                     diag += k;
                     rhs -= k * (v0[a as usize] - v0[b as usize]) * sign;
                 }
-                diag += DMat3::from_diagonal(DVec3::splat(bend * h2));
+                // A held particle's spring to its initial position.
+                let held = if around.hold { model.hold[i] } else { 0.0 };
+                rhs -= v0[i] * (held * h2);
+                diag += DMat3::from_diagonal(DVec3::splat((bend + held) * h2));
                 *p = diag.inverse();
                 let v = v0[i];
                 let w = model.inverse_mass[i];
@@ -399,7 +404,7 @@ pub(crate) fn integrate(
 
     // Filtered PCG (BW98 §5.3) from x = z, the constraints' values.
     let mut iterations = 0;
-    let _ = multiply(model, s, h2, medium, Source::X);
+    let _ = multiply(model, s, h2, medium, around.hold, Source::X);
     // The scale the residual is measured against: the right-hand side, or
     // gravity's impulse over the step where that is larger (a cloth near
     // rest has a tiny right-hand side that need not be solved finely).
@@ -424,7 +429,7 @@ pub(crate) fn integrate(
     let mut delta = deterministic_sum(n, |i| s.r[i].dot(s.c[i]));
     let target = settings.tolerance * settings.tolerance * b_norm;
     while delta > target && iterations < settings.max_iterations && delta.is_finite() {
-        let cq = multiply(model, s, h2, medium, Source::C);
+        let cq = multiply(model, s, h2, medium, around.hold, Source::C);
         if cq <= 0.0 || !cq.is_finite() {
             break;
         }
@@ -469,7 +474,7 @@ pub(crate) fn integrate(
     // The constraint impulses, A Δv − b, where there are contacts.
     let any_contact = s.filter.iter().any(|f| matches!(f, Filter::Plane(_)));
     if any_contact {
-        let _ = multiply(model, s, h2, medium, Source::X);
+        let _ = multiply(model, s, h2, medium, around.hold, Source::X);
     }
 
     let (x, q, b, filter) = (&s.x, &s.q, &s.b, &s.filter);
@@ -517,7 +522,14 @@ const SUM_CHUNK: usize = 4096;
 
 /// `q = A p` for `p` = the scratch's `x` or `c`, unfiltered, with
 /// `A = M (1 + h·damping) + h D + h² K`; returns `p · S q` (S the filter).
-fn multiply(model: &Model, s: &mut ImplicitScratch, h2: f64, medium: f64, source: Source) -> f64 {
+fn multiply(
+    model: &Model,
+    s: &mut ImplicitScratch,
+    h2: f64,
+    medium: f64,
+    hold: bool,
+    source: Source,
+) -> f64 {
     let p: &[DVec3] = match source {
         Source::X => &s.x,
         Source::C => &s.c,
@@ -569,6 +581,9 @@ fn multiply(model: &Model, s: &mut ImplicitScratch, h2: f64, medium: f64, source
                 {
                     let [a, b] = pairs[k as usize];
                     sum += seam_k[k as usize] * (p[a as usize] - p[b as usize]) * (sign * h2);
+                }
+                if hold {
+                    sum += p[i] * (model.hold[i] * h2);
                 }
                 *q = sum;
                 dot += p[i].dot(filter[i].apply(sum));

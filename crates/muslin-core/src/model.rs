@@ -7,7 +7,7 @@ use crate::collision::CollisionObject;
 use crate::fabric::Fabric;
 use crate::mesh::TriMesh;
 use crate::piece::{mesh_contour, sample_ring, ContourError, Piece, Pins};
-use crate::seam::{SeamSpec, Seams, Sewing};
+use crate::seam::{OutlinePoint, SeamSpec, Seams, Sewing};
 use glam::{DVec2, DVec3};
 use std::f64::consts::SQRT_2;
 use std::ops::Range;
@@ -160,6 +160,10 @@ pub struct Model {
     pub untangle: UntangleReport,
     /// Particles placed inside a closed object and moved out of it at build.
     pub pushed_out: usize,
+    /// Per particle, the stiffness [N/m] of the spring that holds it at its
+    /// initial position while seams are open ([`Sewing::hold`]); 0 for one
+    /// not held, empty when none is.
+    pub hold: Vec<f64>,
 }
 
 impl Model {
@@ -270,6 +274,9 @@ pub struct ModelBuilder {
     pub gravity: Option<DVec3>,
     pub seams: Vec<SeamSpec>,
     pub sewing: Sewing,
+    /// Outline points held where they were placed while sewing
+    /// ([`Sewing::hold`]).
+    pub held: Vec<OutlinePoint>,
     /// Cloth against cloth: off when None.
     pub self_collision: Option<SelfCollision>,
 }
@@ -322,6 +329,7 @@ impl ModelBuilder {
             self_collision: None,
             untangle: UntangleReport::default(),
             pushed_out: 0,
+            hold: Vec::new(),
         };
         self.sewing.validate().map_err(ModelError::Sewing)?;
         let mut outline_counts = Vec::with_capacity(self.pieces.len());
@@ -388,6 +396,15 @@ impl ModelBuilder {
             });
         }
         add_seams(&mut model, &self.seams, &outline_counts, &self.sewing)?;
+        if self.sewing.hold && !self.held.is_empty() {
+            model.hold = vec![0.0; model.rest.len()];
+            let k = seam_stiffness(f, &self.sewing);
+            for p in &self.held {
+                let i = outline_particle(&model, &outline_counts, *p)
+                    .map_err(|e| ModelError::Sewing(format!("held point: {e}")))?;
+                model.hold[i] = k;
+            }
+        }
         build_gather(&mut model);
         if self.sewing.gather {
             ease_long_edges(&mut model);
@@ -457,6 +474,31 @@ fn push_out_of_objects(model: &mut Model) -> usize {
     moved
 }
 
+/// A closed seam's pair stiffness [N/m]: the fabric's larger stretch
+/// stiffness times [`Sewing::stiffness_factor`].
+fn seam_stiffness(f: &Fabric, sewing: &Sewing) -> f64 {
+    sewing.stiffness_factor * f.stretch_warp.max(f.stretch_weft)
+}
+
+/// The particle of outline point `p`, or why there is none.
+fn outline_particle(
+    model: &Model,
+    outline_counts: &[usize],
+    p: OutlinePoint,
+) -> Result<usize, String> {
+    let (Some(range), Some(&count)) = (model.pieces.get(p.piece), outline_counts.get(p.piece))
+    else {
+        return Err(format!("piece {} does not exist", p.piece));
+    };
+    if p.point >= count {
+        return Err(format!(
+            "point {} of piece '{}' is beyond its {count} outline points",
+            p.point, range.name
+        ));
+    }
+    Ok(range.particles.start + p.point)
+}
+
 /// Resolves the seams' outline points to particles and sets their springs.
 fn add_seams(
     model: &mut Model,
@@ -464,11 +506,9 @@ fn add_seams(
     outline_counts: &[usize],
     sewing: &Sewing,
 ) -> Result<(), ModelError> {
-    let f = &model.fabric;
-    let k = sewing.stiffness_factor * f.stretch_warp.max(f.stretch_weft);
-    let out = &mut model.seams;
-    out.sewing = *sewing;
-    out.starts.push(0);
+    let k = seam_stiffness(&model.fabric, sewing);
+    model.seams.sewing = *sewing;
+    model.seams.starts.push(0);
     for (s, seam) in seams.iter().enumerate() {
         if seam.pairs.is_empty() {
             return Err(ModelError::Seam(
@@ -483,35 +523,22 @@ fn add_seams(
         for pair in &seam.pairs {
             let mut ids = [0u32; 2];
             for (id, p) in ids.iter_mut().zip(pair) {
-                let (Some(range), Some(&count)) =
-                    (model.pieces.get(p.piece), outline_counts.get(p.piece))
-                else {
-                    return Err(ModelError::Seam(
-                        seam.name.clone(),
-                        format!("piece {} does not exist", p.piece),
-                    ));
-                };
-                if p.point >= count {
-                    return Err(ModelError::Seam(
-                        seam.name.clone(),
-                        format!(
-                            "point {} of piece '{}' is beyond its {count} outline points",
-                            p.point, range.name
-                        ),
-                    ));
-                }
-                *id = (range.particles.start + p.point) as u32;
+                *id = outline_particle(model, outline_counts, *p)
+                    .map_err(|e| ModelError::Seam(seam.name.clone(), e))?
+                    as u32;
             }
             if ids[0] == ids[1] {
                 continue; // a dart's tip: the same particle on both edges
             }
             let m = model.mass[ids[0] as usize].min(model.mass[ids[1] as usize]);
+            let out = &mut model.seams;
             out.pairs.push(ids);
             out.seam_of.push(s as u32);
             out.stiffness.push(k);
             out.max_force
                 .push(max_force.min(m * sewing.max_acceleration));
         }
+        let out = &mut model.seams;
         out.names.push(seam.name.clone());
         out.lengths.push(seam.lengths);
         out.starts.push(out.pairs.len() as u32);

@@ -10,14 +10,20 @@
 //! tension that strains the fabric beside it by `ε_pull`, and at most the
 //! force that accelerates the lighter particle at `a_max`: pieces placed
 //! far apart are drawn in steadily, the whole panel following, rather than
-//! their edges being torn off or thrown. Once every pair of the seam is within the closing gap the
-//! seam is closed for good: the bound is lifted and the spring holds the two
-//! edges joined, with a gap of the fabric's own stretch under the load.
+//! their edges being torn off or thrown. The implicit solver takes the
+//! bounded pull as the spring that gives it at the current gap (stiffness
+//! `F_max/|d|`), so a step closes at most the gap and throws no edge past
+//! it. Once every
+//! pair of the seam is within the closing gap the seam is closed for good:
+//! the bound is lifted and the spring holds the two edges joined, with a
+//! gap of the fabric's own stretch under the load.
 //! (Joining happens at [`Sewing::join_gap`], a little wider than the
 //! reported closing gap, so the last millimetres are the spring's.)
-//! `k` is the fabric's larger stretch stiffness times a factor, so a closed
-//! seam is about as stiff as the cloth beside it, at any spacing, and
-//! leapfrog's stable step is unchanged.
+//! `k` is the fabric's larger stretch stiffness times a factor (4: a row of
+//! stitches through two layers of cloth is stiffer than one layer beside
+//! it; measured, at 1 × the closed seams of six of the 30 GarmentCodeData
+//! samples gaped 3–8 mm under the garment's weight), so at any spacing a
+//! closed seam stays shut; leapfrog's stable step counts it.
 
 use serde::{Deserialize, Serialize};
 
@@ -28,9 +34,11 @@ pub struct Sewing {
     /// An open seam pulls with at most the tension that strains the fabric
     /// this much (dimensionless).
     pub pull_strain: f64,
-    /// …and gives no particle more than this acceleration [m/s²] (a flat
-    /// edge pulled out of its plane meets no membrane stiffness until it
-    /// has moved: the bound keeps one step from throwing it).
+    /// …and gives no particle more than this acceleration [m/s²]. Measured
+    /// (docs/benchmarks.md, "Sewing: the open pull implicit"): 1 000 keeps
+    /// the GarmentCode shirt's side seams closed (84 mm open without it)
+    /// but leaves GarmentCodeData waistband side seams 20–110 mm open; the
+    /// default, 10⁶, never binds at garment spacings.
     pub max_acceleration: f64,
     /// Pair stiffness as a multiple of the fabric's larger stretch stiffness
     /// (dimensionless).
@@ -46,8 +54,7 @@ pub struct Sewing {
     /// garment CAD sews first and drapes after (0 = sew weightless).
     pub gravity_while_sewing: f64,
     /// Extra medium damping while seams are still open [1/s]: sewing is a
-    /// slow, guided process, not a snap (a particle pulled at the
-    /// acceleration bound moves at most `a_max / damping`).
+    /// slow, guided process, not a snap.
     pub damping_while_sewing: f64,
     /// Pieces slide into place without friction while sewing (the fabric's
     /// friction acts from the drape on): measured, friction 0.5 held the
@@ -64,16 +71,23 @@ pub struct Sewing {
     /// (measured: sleeve caps 2:1 on GarmentCodeData samples stayed
     /// 60–150 mm open).
     pub gather: bool,
+    /// The particles the builder is given to hold ([`crate::ModelBuilder::held`]:
+    /// a pattern's waist, [`crate::assembly::HELD_LABELS`]) are held where
+    /// they were placed while seams are open, each by a spring as stiff as
+    /// a closed seam's pair. Off: a waist sewn to heavier pieces is pulled
+    /// to them (measured: a waistband 11 cm down onto the hips).
+    pub hold: bool,
 }
 
 impl Default for Sewing {
-    /// 20 % pull, ×1, 3 mm (the assembly issue's closed-seam tolerance),
-    /// weightless sewing for at most 3 s, longer edges gathered.
+    /// 20 % pull, ×4, 3 mm (the assembly issue's closed-seam tolerance),
+    /// weightless sewing for at most 3 s, longer edges gathered, waists
+    /// held.
     fn default() -> Self {
         Sewing {
             pull_strain: 0.2,
-            max_acceleration: 1000.0,
-            stiffness_factor: 1.0,
+            max_acceleration: 1.0e6,
+            stiffness_factor: 4.0,
             close_gap: 0.003,
             join_gap: 0.01,
             gravity_while_sewing: 0.0,
@@ -81,6 +95,7 @@ impl Default for Sewing {
             frictionless_sewing: true,
             max_sewing_time: 3.0,
             gather: true,
+            hold: true,
         }
     }
 }
@@ -164,9 +179,11 @@ impl Seams {
 
     /// The force on pair p's first particle [N] (the second gets its
     /// negative), and its Jacobian `−∂F/∂x_a` [N/m]: `k I` below the bound or
-    /// once closed; when the bound holds, the constant-magnitude pull's
-    /// `(F_max/|d|)(I − d̂ d̂ᵀ)` — no stiffness along the seam's gap, so an
-    /// implicit step does not jump the gap in one go.
+    /// once closed; when the bound holds, `(F_max/|d|) I`, the stiffness of
+    /// the zero-length spring that pulls with `F_max` at this gap. (The
+    /// constant-magnitude pull's own Jacobian, `(F_max/|d|)(I − d̂ d̂ᵀ)`, has
+    /// no stiffness along the gap and left the pull explicit: measured, it
+    /// threw GarmentCodeData panel edges at 11 m/s in one 1/60 s step.)
     #[inline]
     pub fn pair_force(
         &self,
@@ -183,9 +200,10 @@ impl Seams {
         } else {
             let n = d / length;
             let s = self.max_force[p] / length;
-            let jacobian =
-                (glam::DMat3::IDENTITY - glam::DMat3::from_cols(n * n.x, n * n.y, n * n.z)) * s;
-            (-n * self.max_force[p], jacobian)
+            (
+                -n * self.max_force[p],
+                glam::DMat3::from_diagonal(glam::DVec3::splat(s)),
+            )
         }
     }
 

@@ -346,9 +346,10 @@ fn regression_particle_pushed_out_of_one_face_stays_in_a_neighbours_layer() {
 }
 
 /// A 0.4 m edge sewn to a 0.2 m one (a gather 2:1, as the sleeve caps of
-/// GarmentCodeData samples are) closes: the longer edge is eased in. With
-/// gathering off the seam stays open — its pull cannot compress the long
-/// edge by half.
+/// GarmentCodeData samples are) closes, the longer edge eased in. With
+/// gathering off and the open pull unbounded it closes too (bounded at
+/// 1 000 m/s² it stayed 41 mm open), by compressing the long edge by half,
+/// and less tightly.
 #[test]
 fn a_two_to_one_gathered_seam_closes() {
     use muslin_core::assembly::{assemble_with, SeamChain};
@@ -392,8 +393,9 @@ fn a_two_to_one_gathered_seam_closes() {
     );
     assert!(on <= 0.003, "the gathered seam is {:.1} mm open", 1e3 * on);
     assert!(
-        off > 0.003,
-        "without gathering the seam closed too ({:.1} mm)",
+        on < off,
+        "the gathered seam ({:.1} mm) is not tighter than the compressed one ({:.1} mm)",
+        1e3 * on,
         1e3 * off
     );
 }
@@ -423,4 +425,124 @@ fn a_cloth_placed_through_the_object_starts_and_ends_outside_it() {
     sim.run((0.5 / dt) as u64, |_| {});
     assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
     assert_eq!(sim.penetrations(), 0);
+}
+
+/// A waistband whose top edge is labelled `lower_interface` (GarmentCode's
+/// waist) stays where it was placed while a heavier skirt panel 4 cm below
+/// it is sewn on: the skirt comes up to the band. Unheld, the light band is
+/// pulled most of the way down to the skirt.
+#[test]
+fn a_held_waist_stays_where_it_was_placed_while_the_skirt_is_sewn_to_it() {
+    use muslin_core::assembly::assemble;
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::solver::Integrator;
+    let run = |hold: bool| {
+        let mut band = Panel::rectangle("band", 0.3, 0.04);
+        band.edges[2].label = Some("lower_interface".into());
+        let pattern = Pattern {
+            panels: vec![Panel::rectangle("skirt", 0.3, 0.3), band],
+            // The skirt's top (edge 2) to the band's bottom (edge 0).
+            stitches: vec![Stitch {
+                name: "waist".into(),
+                a: EdgeRef { panel: 0, edge: 2 },
+                b: EdgeRef { panel: 1, edge: 0 },
+                right_wrong: false,
+            }],
+            ..Pattern::default()
+        };
+        let mut a = assemble(&pattern, 0.02).unwrap();
+        assert_eq!(a.held.len(), 16, "the band's top edge, end points included");
+        a.pieces[0].placement.position = DVec3::new(-0.15, 0.7, 0.0);
+        a.pieces[1].placement.position = DVec3::new(-0.15, 1.04, 0.0);
+        let mut builder = ModelBuilder::new(Fabric::default());
+        builder.pieces = a.pieces;
+        builder.seams = a.seams;
+        builder.held = a.held;
+        builder.sewing.hold = hold;
+        let model = builder.build().unwrap();
+        let top: Vec<usize> = (0..model.particle_count())
+            .filter(|&i| model.initial_positions[i].y > 1.079)
+            .collect();
+        let mut sim = Simulation::new(model, 1.0 / 60.0);
+        sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+        // Weightless sewing until the seam joins (well within 1 s; gravity
+        // comes on then).
+        for _ in 0..60 {
+            sim.step();
+            if sim.state.seams_closed_at[0].is_some() {
+                break;
+            }
+        }
+        assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+        assert!(
+            sim.state.seams_closed_at[0].is_some(),
+            "{:?}",
+            sim.report().seams[0]
+        );
+        top.iter()
+            .map(|&i| 1.08 - sim.state.positions[i].y)
+            .fold(0.0, f64::max)
+    };
+    let (held, free) = (run(true), run(false));
+    println!(
+        "band top moved down {:.1} mm held, {:.1} mm not",
+        1e3 * held,
+        1e3 * free
+    );
+    assert!(held < 0.005, "the held band moved {:.1} mm", 1e3 * held);
+    assert!(free > 0.02, "the free band moved only {:.1} mm", 1e3 * free);
+}
+
+/// Regression: an open seam's bounded pull entered the implicit solve with
+/// no stiffness along its gap (the constant-magnitude pull's own Jacobian),
+/// so it acted explicitly and one 1/60 s step threw the sewn edges past each
+/// other (GarmentCodeData edges at 11 m/s). As the spring that gives the
+/// pull at the current gap it closes at most the gap in a step.
+#[test]
+fn an_open_seam_does_not_throw_its_edges_past_each_other_in_a_step() {
+    use muslin_core::assembly::assemble;
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::solver::Integrator;
+    let pattern = Pattern {
+        panels: vec![
+            Panel::rectangle("left", 0.2, 0.2),
+            Panel::rectangle("right", 0.2, 0.2),
+        ],
+        // The left panel's right side (edge 1) to the right panel's left
+        // side (edge 3), 1.5 cm apart in one plane.
+        stitches: vec![Stitch {
+            name: "side".into(),
+            a: EdgeRef { panel: 0, edge: 1 },
+            b: EdgeRef { panel: 1, edge: 3 },
+            right_wrong: false,
+        }],
+        ..Pattern::default()
+    };
+    let mut a = assemble(&pattern, 0.02).unwrap();
+    a.pieces[0].placement.position = DVec3::new(-0.215, 1.0, 0.0);
+    a.pieces[1].placement.position = DVec3::new(0.0, 1.0, 0.0);
+    let mut builder = ModelBuilder::new(Fabric::default());
+    builder.pieces = a.pieces;
+    builder.seams = a.seams;
+    let model = builder.build().unwrap();
+    let pairs = model.seams.pairs.clone();
+    let mut sim = Simulation::new(model, 1.0 / 60.0);
+    sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+    let before: Vec<DVec3> = pairs
+        .iter()
+        .map(|&[i, j]| sim.state.positions[i as usize] - sim.state.positions[j as usize])
+        .collect();
+    sim.step();
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    for (&[i, j], d0) in pairs.iter().zip(&before) {
+        let d = sim.state.positions[i as usize] - sim.state.positions[j as usize];
+        assert!(
+            d.dot(*d0) > 0.0,
+            "pair {i}/{j} crossed: {:.1} mm apart before, {:?} after",
+            1e3 * d0.length(),
+            d
+        );
+    }
 }

@@ -111,12 +111,16 @@ pub fn placed_assembly(
     Ok(assembly)
 }
 
-/// Adds `assembly`'s pieces after the builder's own, with its seams
-/// renumbered to them, and the travel hint of a sewing run (sewing moves
-/// pieces further per step).
+/// Adds `assembly`'s pieces after the builder's own, with its seams and
+/// held points renumbered to them, and the travel hint of a sewing run
+/// (sewing moves pieces further per step).
 pub fn add_assembly(builder: &mut ModelBuilder, assembly: Assembly) {
     let offset = builder.pieces.len();
     builder.pieces.extend(assembly.pieces);
+    builder.held.extend(assembly.held.into_iter().map(|mut p| {
+        p.piece += offset;
+        p
+    }));
     builder
         .seams
         .extend(assembly.seams.into_iter().map(|mut s| {
