@@ -11,6 +11,7 @@
 
 use crate::fabric::{Friction, AIR_DENSITY};
 use crate::model::Model;
+use crate::seam::PairForce;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -21,8 +22,8 @@ pub struct ForceScratch {
     corners: Vec<DVec3>,
     /// `d_k = Σ_j w_j x_j` of each bending stencil.
     curvature: Vec<DVec3>,
-    /// Force on each seam pair's first particle [N].
-    seam: Vec<DVec3>,
+    /// Each seam pair's force ([`crate::seam::PairForce`]).
+    seam: Vec<PairForce>,
 }
 
 /// Items per parallel job: one job per worker for large loops, a single
@@ -37,7 +38,7 @@ pub(crate) fn job_len(len: usize) -> usize {
 /// What acts on the whole cloth this step: the model's, except while
 /// sewing (see [`crate::seam::Sewing`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Surroundings {
+pub struct Surroundings<'a> {
     /// [m/s²]
     pub gravity: DVec3,
     /// Medium damping [1/s].
@@ -46,11 +47,15 @@ pub struct Surroundings {
     pub friction: Friction,
     /// Whether the held particles ([`Model::hold`]) are held.
     pub hold: bool,
+    /// Per seam pair, where it meets when routed round an object
+    /// ([`seam_targets`]); empty: none is.
+    pub seam_targets: &'a [Option<DVec3>],
 }
 
-impl Surroundings {
-    /// For a state at `time` [s] whose seams closed at `closed_at`.
-    pub fn at(model: &Model, time: f64, closed_at: &[Option<f64>]) -> Surroundings {
+impl Surroundings<'static> {
+    /// For a state at `time` [s] whose seams closed at `closed_at`, no seam
+    /// routed.
+    pub fn at(model: &Model, time: f64, closed_at: &[Option<f64>]) -> Self {
         let seams = &model.seams;
         if seams.sewing(time, closed_at) {
             Surroundings {
@@ -62,6 +67,7 @@ impl Surroundings {
                     model.fabric.friction
                 },
                 hold: !model.hold.is_empty(),
+                seam_targets: &[],
             }
         } else {
             Surroundings {
@@ -69,9 +75,62 @@ impl Surroundings {
                 damping: model.fabric.damping,
                 friction: model.fabric.friction,
                 hold: false,
+                seam_targets: &[],
             }
         }
     }
+
+    /// The same, with the seams routed to these meeting points.
+    pub fn routed(self, seam_targets: &[Option<DVec3>]) -> Surroundings<'_> {
+        Surroundings {
+            seam_targets,
+            ..self
+        }
+    }
+}
+
+/// How far outside the object a seam routed around it meets [m]: about
+/// where the cloth rests on it.
+pub const ROUTE_CLEARANCE: f64 = 0.01;
+
+/// Where each open seam pair meets while sewing when the straight line
+/// between its two particles passes through a closed object (its midpoint
+/// is inside): the object's surface point nearest that midpoint, moved
+/// [`ROUTE_CLEARANCE`] out; None where the line is clear, and an empty
+/// `out` outside the sewing stage. A strap placed in front of a shoulder
+/// and its partner behind it then meet on top of the shoulder, where a
+/// tailor sews them, instead of being dragged under the arm.
+pub fn seam_targets(
+    model: &Model,
+    positions: &[DVec3],
+    time: f64,
+    seams_closed_at: &[Option<f64>],
+    out: &mut Vec<Option<DVec3>>,
+) {
+    out.clear();
+    let seams = &model.seams;
+    if !seams.sewing(time, seams_closed_at) || !model.objects.iter().any(|o| o.closed) {
+        return;
+    }
+    seams
+        .pairs
+        .par_iter()
+        .zip(&seams.seam_of)
+        .map(|([a, b], &s)| {
+            if seams_closed_at[s as usize].is_some() {
+                return None;
+            }
+            let mid = (positions[*a as usize] + positions[*b as usize]) * 0.5;
+            let object = model.objects.iter().find(|o| o.contains(mid))?;
+            // The nearest surface: search rings of growing radius.
+            [0.02, 0.05, 0.1, 0.2, 0.5].iter().find_map(|&r| {
+                object
+                    .closest_within(mid, r)
+                    .map(|q| q + (q - mid).normalize_or_zero() * ROUTE_CLEARANCE)
+            })
+        })
+        .with_min_len(256)
+        .collect_into_vec(out);
 }
 
 /// Computes the total force on each particle [N] into `forces` in
@@ -156,7 +215,8 @@ pub fn compute_forces(
     scratch.seam.clear();
     scratch.seam.extend((0..seams.pairs.len()).map(|p| {
         let joined = seams_closed_at[seams.seam_of[p] as usize].is_some();
-        seams.pair_force(p, positions, joined).0
+        let target = around.seam_targets.get(p).copied().flatten();
+        seams.pair_force(p, positions, joined, target)
     }));
     let seam = &scratch.seam;
     let corners = &scratch.corners;
@@ -177,7 +237,8 @@ pub fn compute_forces(
                 sum -= curvature[k as usize] * w;
             }
             for &(p, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize] {
-                sum += seam[p as usize] * sign;
+                let pull = &seam[p as usize];
+                sum += pull.force * sign + pull.lift;
             }
             if hold {
                 sum -= (positions[i] - model.initial_positions[i]) * model.hold[i];

@@ -19,8 +19,9 @@
 //!   per triangle and applied element by element: no global matrix.
 //! * Bending: the second-derivative energy is quadratic, its Hessian
 //!   `Σ_k w wᵀ ⊗ I` is exact and constant, applied through the stencils.
-//! * Seams: each pair's Jacobian `J` ([`crate::seam::Seams::pair_force`])
-//!   enters as `[J −J; −J J]`.
+//! * Seams: each pair's spring stiffness `k` ([`crate::seam::Seams::pair_force`])
+//!   enters as `[k −k; −k k] ⊗ I`, a routed pair's pull toward its meeting
+//!   point (held fixed in the step) as `[l l; l l] ⊗ I`.
 //! * Holds ([`Model::hold`]): while sewing, a held particle's spring to its
 //!   initial position adds `k I` to its diagonal.
 //! * Medium damping `C = damping × m` joins the diagonal; air drag stays
@@ -41,6 +42,7 @@ use crate::fabric::Friction;
 use crate::forces::Surroundings;
 
 use crate::model::Model;
+use crate::seam::PairForce;
 use crate::state::{deterministic_sum, State};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -126,8 +128,8 @@ pub struct ImplicitScratch {
     r: Vec<DVec3>,
     c: Vec<DVec3>,
     q: Vec<DVec3>,
-    /// Per seam pair, its Jacobian [N/m].
-    seam_stiffness: Vec<DMat3>,
+    /// Per seam pair, its force's stiffness ([`crate::seam::PairForce`]).
+    seam_stiffness: Vec<PairForce>,
     /// Product workspace: per corner, per bending stencil.
     corners: Vec<DVec3>,
     curvature: Vec<DVec3>,
@@ -295,7 +297,8 @@ pub(crate) fn integrate(
     s.seam_stiffness.clear();
     s.seam_stiffness.extend((0..seams.pairs.len()).map(|p| {
         let joined = state.seams_closed_at[seams.seam_of[p] as usize].is_some();
-        seams.pair_force(p, x0, joined).1
+        let target = around.seam_targets.get(p).copied().flatten();
+        seams.pair_force(p, x0, joined, target)
     }));
 
     // Bending's share of −h² K v₀, via the stencils' curvature of v₀.
@@ -340,10 +343,12 @@ pub(crate) fn integrate(
                 }
                 for &(q, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize]
                 {
-                    let k = seam_k[q as usize] * h2;
+                    let pull = &seam_k[q as usize];
+                    let (k, l) = (pull.stiffness * h2, pull.lift_stiffness * h2);
                     let [a, b] = seams.pairs[q as usize];
-                    diag += k;
-                    rhs -= k * (v0[a as usize] - v0[b as usize]) * sign;
+                    let (va, vb) = (v0[a as usize], v0[b as usize]);
+                    diag += DMat3::from_diagonal(DVec3::splat(k + l));
+                    rhs -= (va - vb) * (k * sign) + (va + vb) * l;
                 }
                 // A held particle's spring to its initial position.
                 let held = if around.hold { model.hold[i] } else { 0.0 };
@@ -580,7 +585,10 @@ fn multiply(
                 for &(k, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize]
                 {
                     let [a, b] = pairs[k as usize];
-                    sum += seam_k[k as usize] * (p[a as usize] - p[b as usize]) * (sign * h2);
+                    let pull = &seam_k[k as usize];
+                    let (pa, pb) = (p[a as usize], p[b as usize]);
+                    sum += ((pa - pb) * (pull.stiffness * sign) + (pa + pb) * pull.lift_stiffness)
+                        * h2;
                 }
                 if hold {
                     sum += p[i] * (model.hold[i] * h2);

@@ -6,14 +6,18 @@
 //! Each pair `(a, b)` is a zero-length spring of stiffness `k` [N/m]
 //! between the two particles. While the seam is open its force is bounded:
 //! the seam pulls with at most the line force `ε_pull k_fabric` [N/m] along
-//! its length (each pair its share, the pair spacing times that), the
-//! tension that strains the fabric beside it by `ε_pull`, and at most the
-//! force that accelerates the lighter particle at `a_max`: pieces placed
-//! far apart are drawn in steadily, the whole panel following, rather than
-//! their edges being torn off or thrown. The implicit solver takes the
-//! bounded pull as the spring that gives it at the current gap (stiffness
-//! `F_max/|d|`), so a step closes at most the gap and throws no edge past
-//! it. Once every
+//! its length (each pair its share, the pair spacing times that), and at
+//! most the force that accelerates the lighter particle at `a_max`. With
+//! `ε_pull` = 3 the pull moves whole panels, not only their edges: with
+//! 0.2 (the tension that strains the fabric 20 %) a flat panel's edge was
+//! drawn to its partner while the panel stayed, and the strained cloth
+//! between pulled shoulder straps down off the shoulders (measured on the
+//! GarmentCodeData samples: docs/benchmarks.md, "Sewing with a strong
+//! pull"). The implicit solver takes the bounded pull as the spring that
+//! gives it at the current gap (stiffness `F_max/|d|`), so a step closes at
+//! most the gap and throws no edge past it. An open pair whose straight
+//! line runs through the body is pulled to a meeting point beside the body
+//! instead ([`Seams::pair_force`]). Once every
 //! pair of the seam is within the closing gap the seam is closed for good:
 //! the bound is lifted and the spring holds the two edges joined, with a
 //! gap of the fabric's own stretch under the load.
@@ -25,20 +29,41 @@
 //! samples gaped 3–8 mm under the garment's weight), so at any spacing a
 //! closed seam stays shut; leapfrog's stable step counts it.
 
+use glam::DVec3;
 use serde::{Deserialize, Serialize};
+
+/// A seam pair's force and its stiffness ([`Seams::pair_force`]), in two
+/// parts: the spring between the two particles and a pull of both toward a
+/// meeting point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairForce {
+    /// On the first particle [N]; the second gets its negative.
+    pub force: DVec3,
+    /// Its stiffness k [N/m]: `−∂force/∂x_a = k I`, the blocks
+    /// `[[k, −k], [−k, k]]` over the pair.
+    pub stiffness: f64,
+    /// On both particles, toward the meeting point [N].
+    pub lift: DVec3,
+    /// Its stiffness l [N/m] (the point held fixed): the blocks
+    /// `[[l, l], [l, l]]`.
+    pub lift_stiffness: f64,
+}
 
 /// How seams are sewn. SI units.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Sewing {
     /// An open seam pulls with at most the tension that strains the fabric
-    /// this much (dimensionless).
+    /// this much (dimensionless; a bound on the sewing force, not a strain
+    /// the seam reaches: the pair's own spring gives less once the gap is
+    /// under `pull_strain / stiffness_factor` pair spacings).
     pub pull_strain: f64,
-    /// …and gives no particle more than this acceleration [m/s²]. Measured
-    /// (docs/benchmarks.md, "Sewing: the open pull implicit"): 1 000 keeps
-    /// the GarmentCode shirt's side seams closed (84 mm open without it)
-    /// but leaves GarmentCodeData waistband side seams 20–110 mm open; the
-    /// default, 10⁶, never binds at garment spacings.
+    /// …and gives no particle more than this acceleration [m/s²]. The
+    /// default, 10⁶, does not bind at garment spacings. Measured
+    /// (docs/benchmarks.md): with the old 0.2 pull, 1 000 left
+    /// GarmentCodeData waistband side seams 20–110 mm open; with a pull of
+    /// 5, 2·10⁴ (binding only on sliver particles) took the samples passing
+    /// from 13 to 8.
     pub max_acceleration: f64,
     /// Pair stiffness as a multiple of the fabric's larger stretch stiffness
     /// (dimensionless).
@@ -80,12 +105,12 @@ pub struct Sewing {
 }
 
 impl Default for Sewing {
-    /// 20 % pull, ×4, 3 mm (the assembly issue's closed-seam tolerance),
+    /// A pull of 3, ×4, 3 mm (the assembly issue's closed-seam tolerance),
     /// weightless sewing for at most 3 s, longer edges gathered, waists
     /// held.
     fn default() -> Self {
         Sewing {
-            pull_strain: 0.2,
+            pull_strain: 3.0,
             max_acceleration: 1.0e6,
             stiffness_factor: 4.0,
             close_gap: 0.003,
@@ -177,38 +202,66 @@ impl Seams {
         self.names.is_empty()
     }
 
-    /// The force on pair p's first particle [N] (the second gets its
-    /// negative), and its Jacobian `−∂F/∂x_a` [N/m]: `k I` below the bound or
-    /// once closed; when the bound holds, `(F_max/|d|) I`, the stiffness of
-    /// the zero-length spring that pulls with `F_max` at this gap. (The
-    /// constant-magnitude pull's own Jacobian, `(F_max/|d|)(I − d̂ d̂ᵀ)`, has
-    /// no stiffness along the gap and left the pull explicit: measured, it
-    /// threw GarmentCodeData panel edges at 11 m/s in one 1/60 s step.)
+    /// Pair p's force and stiffness. A closed pair, or an open one below
+    /// the bound: the spring, `−k d` with `d = x_a − x_b`. An open one at the
+    /// bound: the zero-length spring that pulls with `F_max` at this gap,
+    /// stiffness `F_max/|d|`. (The constant-magnitude pull's own Jacobian,
+    /// `(F_max/|d|)(I − d̂ d̂ᵀ)`, has no stiffness along the gap and left
+    /// the pull explicit: measured, it threw GarmentCodeData panel edges at
+    /// 11 m/s in one 1/60 s step.)
+    ///
+    /// `target`: an open pair whose straight line passes through the body
+    /// ([`crate::forces::seam_targets`]) pulls each of its particles toward
+    /// that meeting point outside the body instead of toward each other,
+    /// with the same bound on the farther one: a shoulder strap is drawn
+    /// up over the shoulder rather than through it.
     #[inline]
     pub fn pair_force(
         &self,
         p: usize,
-        positions: &[glam::DVec3],
+        positions: &[DVec3],
         closed: bool,
-    ) -> (glam::DVec3, glam::DMat3) {
+        target: Option<DVec3>,
+    ) -> PairForce {
         let [a, b] = self.pairs[p];
-        let d = positions[a as usize] - positions[b as usize];
+        let (xa, xb) = (positions[a as usize], positions[b as usize]);
+        let d = xa - xb;
         let k = self.stiffness[p];
-        let length = d.length();
-        if closed || k * length <= self.max_force[p] {
-            (-d * k, glam::DMat3::from_diagonal(glam::DVec3::splat(k)))
-        } else {
-            let n = d / length;
-            let s = self.max_force[p] / length;
-            (
-                -n * self.max_force[p],
-                glam::DMat3::from_diagonal(glam::DVec3::splat(s)),
-            )
+        match target {
+            Some(t) if !closed => {
+                let reach = (t - xa).length().max((t - xb).length());
+                let s = if k * reach <= self.max_force[p] {
+                    k
+                } else {
+                    self.max_force[p] / reach
+                };
+                // s (t − x_a) on a and s (t − x_b) on b, split into the
+                // pair's spring and a common pull toward t.
+                PairForce {
+                    force: -d * (0.5 * s),
+                    stiffness: 0.5 * s,
+                    lift: (t - (xa + xb) * 0.5) * s,
+                    lift_stiffness: 0.5 * s,
+                }
+            }
+            _ => {
+                let length = d.length();
+                let s = if closed || k * length <= self.max_force[p] {
+                    k
+                } else {
+                    self.max_force[p] / length
+                };
+                PairForce {
+                    force: -d * s,
+                    stiffness: s,
+                    ..PairForce::default()
+                }
+            }
         }
     }
 
     /// Largest pair distance of seam s [m].
-    pub fn gap(&self, s: usize, positions: &[glam::DVec3]) -> f64 {
+    pub fn gap(&self, s: usize, positions: &[DVec3]) -> f64 {
         let (a, b) = (self.starts[s] as usize, self.starts[s + 1] as usize);
         self.pairs[a..b]
             .iter()

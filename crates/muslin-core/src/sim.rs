@@ -349,7 +349,7 @@ impl Simulation {
     /// sewing around an armpit, measured).
     /// `start` is the state the step starts from (the caller's copy).
     fn advance(&mut self, dt: f64, depth: u32, start: &State) -> StepReport {
-        let mut r = solver::step(
+        let r = solver::step(
             &self.model,
             &mut self.state,
             &mut self.scratch,
@@ -370,14 +370,31 @@ impl Simulation {
             return r;
         }
         let spent = r.stages;
+        // The whole step, kept in case the halves do worse.
+        let whole = (r.finite && r.max_speed <= RUNAWAY_SPEED).then(|| (r, self.state.clone()));
         self.state.clone_from(start);
         self.substeps += 1;
         let first = self.advance(0.5 * dt, depth + 1, start);
-        if !first.finite {
-            return first;
+        let second = first.finite.then(|| {
+            let middle = self.state.clone();
+            self.advance(0.5 * dt, depth + 1, &middle)
+        });
+        let last = second.unwrap_or(first);
+        if !last.finite || last.max_speed > RUNAWAY_SPEED {
+            if let Some((mut kept, state)) = whole {
+                // Halving made it worse (a stiff spring on a light particle:
+                // the shorter steps damp less; measured 32 m/s whole, 10⁸ m/s
+                // in sixteenths): the whole step stands.
+                self.state = state;
+                for (k, total) in kept.stages.iter_mut().enumerate() {
+                    *total += first.stages[k] + second.map_or(0.0, |r| r.stages[k]);
+                }
+                return kept;
+            }
         }
-        let middle = self.state.clone();
-        r = self.advance(0.5 * dt, depth + 1, &middle);
+        let Some(mut r) = second else {
+            return first;
+        };
         for (k, total) in r.stages.iter_mut().enumerate() {
             *total += first.stages[k] + spent[k];
         }

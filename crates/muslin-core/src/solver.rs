@@ -20,7 +20,7 @@ use crate::cloth::{self, ClothScratch};
 use crate::collision::query::FaceHit;
 use crate::collision::{Contact, ObjectHit};
 use crate::fabric::Friction;
-use crate::forces::{compute_forces, job_len, ForceScratch, Surroundings};
+use crate::forces::{compute_forces, job_len, seam_targets, ForceScratch, Surroundings};
 use crate::implicit::{self, friction_velocity, ImplicitScratch, ImplicitSettings};
 use crate::model::Model;
 use crate::state::{deterministic_sum, State};
@@ -81,6 +81,8 @@ pub struct Scratch {
     /// Per particle, in contact with an object at the step's start (for
     /// self-collision).
     resting: Vec<bool>,
+    /// Per seam pair, where it meets when routed around an object.
+    seam_targets: Vec<Option<DVec3>>,
 }
 
 /// How many times a corrected trajectory is tested again (a particle pushed
@@ -132,7 +134,15 @@ pub fn step(
     }
     let t0 = Instant::now();
     // Garment assembly sews first (weightless, damped), then drapes.
-    let around = Surroundings::at(model, state.time, &state.seams_closed_at);
+    seam_targets(
+        model,
+        &state.positions,
+        state.time,
+        &state.seams_closed_at,
+        &mut scratch.seam_targets,
+    );
+    let around =
+        Surroundings::at(model, state.time, &state.seams_closed_at).routed(&scratch.seam_targets);
     compute_forces(
         model,
         &state.positions,

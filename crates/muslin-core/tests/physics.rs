@@ -546,3 +546,64 @@ fn an_open_seam_does_not_throw_its_edges_past_each_other_in_a_step() {
         );
     }
 }
+
+/// A seam whose two edges hang on either side of a block, 2 cm below its
+/// top, is sewn over the top (as a shoulder seam over the shoulder): the
+/// straight pull between the edges runs through the block and held them
+/// against its sides, 12 cm apart (regression: GarmentCodeData shoulder
+/// straps dragged through the shoulder to under the arm). Routed to the
+/// block's surface nearest its midpoint, the seam closes above the block.
+#[test]
+fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
+    use muslin_core::assembly::assemble;
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::solver::Integrator;
+    let pattern = Pattern {
+        panels: vec![
+            Panel::rectangle("front", 0.2, 0.1),
+            Panel::rectangle("back", 0.2, 0.1),
+        ],
+        // The two top edges (edge 2).
+        stitches: vec![Stitch {
+            name: "shoulder".into(),
+            a: EdgeRef { panel: 0, edge: 2 },
+            b: EdgeRef { panel: 1, edge: 2 },
+            right_wrong: false,
+        }],
+        ..Pattern::default()
+    };
+    let mut a = assemble(&pattern, 0.02).unwrap();
+    // Upright, the front facing +z at z = 8 cm, the back turned to face −z
+    // at z = −8 cm; top edges at y = 0.98 m, the block's top at 1.0 m.
+    a.pieces[0].placement.position = DVec3::new(-0.1, 0.88, 0.08);
+    a.pieces[1].placement = Placement {
+        position: DVec3::new(0.1, 0.88, -0.08),
+        rotation: DQuat::from_rotation_y(std::f64::consts::PI),
+    };
+    let mut builder = ModelBuilder::new(Fabric::default());
+    builder.pieces = a.pieces;
+    builder.seams = a.seams;
+    let block = shapes::box_mesh(DVec3::new(0.3, 0.4, 0.12), DVec3::new(0.0, 0.8, 0.0));
+    let model = builder.object("block", block).build().unwrap();
+    let pairs = model.seams.pairs.clone();
+    let mut sim = Simulation::new(model, 1.0 / 60.0);
+    sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+    // Weightless sewing, then 1 s under gravity (the block holds it).
+    for _ in 0..90 {
+        sim.step();
+    }
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    let seam = &sim.report().seams[0];
+    assert!(seam.closed, "the seam over the block: {seam:?}");
+    for &[i, j] in &pairs {
+        for k in [i, j] {
+            let y = sim.state.positions[k as usize].y;
+            assert!(
+                y > 1.0,
+                "particle {k} of the seam at y = {y:.3} m, not over the block"
+            );
+        }
+    }
+    assert_eq!(sim.penetrations(), 0);
+}

@@ -80,24 +80,29 @@ fn sample(name: &str) -> String {
 
 /// The GarmentCodeData samples that assemble at 2 cm with the interlock
 /// (self-collision off): trousers on two fitted waistbands, a pencil skirt,
-/// godet skirts on a straight and on a fitted waistband, and two circle
-/// skirts on waistbands whose back panels GarmentCode places cutting into
-/// the body (moved out at build: `Model::pushed_out`). The waists
-/// (`lower_interface`) are held while sewing: rand_4XCU32VYML and
-/// rand_873KMDM5Y5 slid off the hips or kept side seams open before. Of the
-/// 30 samples here the others do not yet (docs/benchmarks.md,
-/// "GarmentCodeData samples"): shirts and dresses slide off the shoulders
-/// during the weightless sewing stage, some sleeves' seams over the arm
-/// stay open, a few skirts slide off the hips once the waist is let go.
+/// godet skirts on a straight and on a fitted waistband, two circle skirts
+/// on waistbands whose back panels GarmentCode places cutting into the body
+/// (moved out at build: `Model::pushed_out`), a fitted shirt, a fitted
+/// shirt over a fitted waistband and an asymmetric circle skirt, and a
+/// shirt over a godet skirt. The waists (`lower_interface`) are held while
+/// sewing; the shirts stay on the shoulders since the open seams pull hard
+/// enough to move whole panels (`Sewing::pull_strain`). Of the 30 samples
+/// here 13 pass (two more are left out for time) and the others do not yet
+/// (docs/benchmarks.md, "Sewing with a strong pull"): most shirts end with
+/// their top 1–9 cm under the shoulder mark, long skirts hang below the
+/// soles, two skirts slide off the hips once the waist is let go.
 #[test]
 fn garmentcodedata_samples_assemble_on_mean_all() {
     for (name, min_top) in [
         ("rand_14JTBA2OBL", 1.0),
+        ("rand_3VVEOIHDZD", 1.38),
         ("rand_3W3DXKRE0V", 1.0),
+        ("rand_4DFJ1G28K5", 1.38),
         ("rand_4XCU32VYML", 1.0),
         ("rand_6YR5QJ6KOY", 1.0),
         ("rand_7W3LZED1C2", 1.0),
         ("rand_873KMDM5Y5", 1.0),
+        ("rand_8PETK28LAN", 1.38),
         ("rand_8TL4C2FDT9", 1.0),
     ] {
         assert_assembled(&sample(name), min_top);
@@ -202,4 +207,35 @@ fn a_pattern_with_stitches_but_no_placement_is_placed_round_the_body() {
             piece.name
         );
     }
+}
+
+/// Regression: rand_2R4A43ANWV has a particle of 5.6 µg (a sliver at a
+/// contour corner, 1/20 of its neighbours) on a seam 55 cm open. With the
+/// open pull at 5 (`Sewing::pull_strain`) the whole first step ended at
+/// 32 m/s, changed
+/// an edge by more than half its length and was halved; the halves damp the
+/// stiff pull less, and the sixteenths reached 10⁸ m/s and blew up. A step
+/// whose halves do worse than the whole step keeps the whole step.
+#[test]
+fn a_stiff_pull_on_a_sliver_particle_does_not_blow_the_first_step_up() {
+    let relative = sample("rand_2R4A43ANWV");
+    let path = asset_path(&relative).unwrap();
+    let pattern = read_pattern(&path).unwrap();
+    let (body, report) = load("bodies/mean_all.obj", LengthUnit::Metre).unwrap();
+    let options = SewOptions {
+        spacing: 0.02,
+        self_collision: None,
+        ..SewOptions::default()
+    };
+    let mut scene = sew_scene(&pattern, &path, "body", body, Some(report), &options).unwrap();
+    scene.builder.sewing.pull_strain = 5.0;
+    let mut sim = scene.simulation(scene.builder.build().unwrap());
+    let lightest = sim.model.mass.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        lightest < 1e-5,
+        "the sliver particle is gone: {lightest} kg"
+    );
+    sim.step();
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    assert!(sim.last_step().max_speed < 100.0, "{:?}", sim.last_step());
 }
