@@ -50,6 +50,9 @@ pub struct Surroundings<'a> {
     /// Per seam pair, where it meets when routed round an object
     /// ([`seam_targets`]); empty: none is.
     pub seam_targets: &'a [Option<DVec3>],
+    /// The state's time [s]: where the open seams are in their closing
+    /// ([`crate::seam::Seams::pair_force`]).
+    pub time: f64,
 }
 
 impl Surroundings<'static> {
@@ -68,6 +71,7 @@ impl Surroundings<'static> {
                 },
                 hold: !model.hold.is_empty(),
                 seam_targets: &[],
+                time,
             }
         } else {
             Surroundings {
@@ -76,6 +80,7 @@ impl Surroundings<'static> {
                 friction: model.fabric.friction,
                 hold: false,
                 seam_targets: &[],
+                time,
             }
         }
     }
@@ -216,7 +221,7 @@ pub fn compute_forces(
     scratch.seam.extend((0..seams.pairs.len()).map(|p| {
         let joined = seams_closed_at[seams.seam_of[p] as usize].is_some();
         let target = around.seam_targets.get(p).copied().flatten();
-        seams.pair_force(p, positions, joined, target)
+        seams.pair_force(p, positions, joined, target, around.time)
     }));
     let seam = &scratch.seam;
     let corners = &scratch.corners;

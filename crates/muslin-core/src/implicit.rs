@@ -298,7 +298,7 @@ pub(crate) fn integrate(
     s.seam_stiffness.extend((0..seams.pairs.len()).map(|p| {
         let joined = state.seams_closed_at[seams.seam_of[p] as usize].is_some();
         let target = around.seam_targets.get(p).copied().flatten();
-        seams.pair_force(p, x0, joined, target)
+        seams.pair_force(p, x0, joined, target, around.time)
     }));
 
     // Bending's share of −h² K v₀, via the stencils' curvature of v₀.

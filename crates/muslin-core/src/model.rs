@@ -436,6 +436,10 @@ impl ModelBuilder {
             model.initial_positions = positions;
             model.untangle = report;
         }
+        let x = &model.initial_positions;
+        model.seams.start_gap = (model.seams.pairs.iter())
+            .map(|&[a, b]| (x[a as usize] - x[b as usize]).length())
+            .collect();
         Ok(model)
     }
 }

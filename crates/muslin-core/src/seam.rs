@@ -4,7 +4,11 @@
 //! pulled together and then held.
 //!
 //! Each pair `(a, b)` is a zero-length spring of stiffness `k` [N/m]
-//! between the two particles. While the seam is open its force is bounded:
+//! between the two particles. While the seam is open it pulls to a length
+//! that shrinks from the pair's distance at the start at
+//! [`Sewing::closing_speed`], so the pieces come together over many steps (all at once, the GarmentCode shirt's seams
+//! closed in one 1/60 s step and its pieces crossed each other), and its
+//! force is bounded:
 //! the seam pulls with at most the line force `ε_pull k_fabric` [N/m] along
 //! its length (each pair its share, the pair spacing times that), and at
 //! most the force that accelerates the lighter particle at `a_max`. With
@@ -14,9 +18,9 @@
 //! between pulled shoulder straps down off the shoulders (measured on the
 //! GarmentCodeData samples: docs/benchmarks.md, "Sewing with a strong
 //! pull"). The implicit solver takes the bounded pull as the spring that
-//! gives it at the current gap (stiffness `F_max/|d|`), so a step closes at
-//! most the gap and throws no edge past it. An open pair whose straight
-//! line runs through the body is pulled to a meeting point beside the body
+//! gives it at the current gap (stiffness `F_max/(|d| − L)`, L the length
+//! it pulls to), so a step closes at most to L and throws no edge past it.
+//! An open pair whose straight line runs through the body is pulled to a meeting point beside the body
 //! instead ([`Seams::pair_force`]). Once every
 //! pair of the seam is within the closing gap the seam is closed for good:
 //! the bound is lifted and the spring holds the two edges joined, with a
@@ -85,6 +89,20 @@ pub struct Sewing {
     /// friction acts from the drape on): measured, friction 0.5 held the
     /// shirt's shoulder seams 15 cm open on mean_all.
     pub frictionless_sewing: bool,
+    /// Open seams close at this speed [m/s]: each pair's spring pulls to a
+    /// length that shrinks from its distance at the start to zero at this
+    /// rate, so the pieces come together over many steps, each a fraction
+    /// of a particle spacing, and the cloth collision can follow them.
+    /// 0: the springs pull to zero length from the start. Measured on the
+    /// GarmentCode shirt (docs/benchmarks.md, "Sewing at a closing
+    /// speed"): pulled at once, every seam closed within the first 1/60 s
+    /// step, its pieces crossing in 1 117 triangle pairs (self-collision
+    /// off), and with self-collision on the crossing fail-safe then held
+    /// most particles every step (a 2 cm sew ran past 600 s). At 0.25 m/s
+    /// it sews with self-collision in 33 s at 2 cm and 203 s at 1 cm; at
+    /// 0.5 m/s in 18 s at 2 cm but over 300 s at 1 cm, and at 1 m/s
+    /// seams stayed 4–18 mm open at 2 cm.
+    pub closing_speed: f64,
     /// The sewing stage ends after this much simulated time [s] even with
     /// seams still open: they keep pulling (bounded), under gravity, and are
     /// reported with their gaps.
@@ -106,8 +124,8 @@ pub struct Sewing {
 
 impl Default for Sewing {
     /// A pull of 3, ×4, 3 mm (the assembly issue's closed-seam tolerance),
-    /// weightless sewing for at most 3 s, longer edges gathered, waists
-    /// held.
+    /// closing at 0.25 m/s, weightless sewing for at most 3 s, longer
+    /// edges gathered, waists held.
     fn default() -> Self {
         Sewing {
             pull_strain: 3.0,
@@ -118,6 +136,7 @@ impl Default for Sewing {
             gravity_while_sewing: 0.0,
             damping_while_sewing: 4.0,
             frictionless_sewing: true,
+            closing_speed: 0.25,
             max_sewing_time: 3.0,
             gather: true,
             hold: true,
@@ -142,6 +161,7 @@ impl Sewing {
             ("gravity_while_sewing", self.gravity_while_sewing),
             ("damping_while_sewing", self.damping_while_sewing),
             ("max_sewing_time", self.max_sewing_time),
+            ("closing_speed", self.closing_speed),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("sewing.{name} must be zero or positive, got {v}"));
@@ -179,9 +199,11 @@ pub struct Seams {
     pub pairs: Vec<[u32; 2]>,
     /// The seam of each pair.
     pub seam_of: Vec<u32>,
-    /// Per pair: spring stiffness [N/m], force bound while open [N].
+    /// Per pair: spring stiffness [N/m], force bound while open [N], and
+    /// distance at the start [m].
     pub stiffness: Vec<f64>,
     pub max_force: Vec<f64>,
+    pub start_gap: Vec<f64>,
     pub sewing: Sewing,
 }
 
@@ -202,19 +224,33 @@ impl Seams {
         self.names.is_empty()
     }
 
-    /// Pair p's force and stiffness. A closed pair, or an open one below
-    /// the bound: the spring, `−k d` with `d = x_a − x_b`. An open one at the
-    /// bound: the zero-length spring that pulls with `F_max` at this gap,
-    /// stiffness `F_max/|d|`. (The constant-magnitude pull's own Jacobian,
+    /// The length open pair p is pulled to at `time` [s]: its distance at
+    /// the start less [`Sewing::closing_speed`] × time, down to zero [m].
+    pub fn rest_length(&self, p: usize, time: f64) -> f64 {
+        let speed = self.sewing.closing_speed;
+        if speed > 0.0 {
+            (self.start_gap[p] - speed * time).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Pair p's force and stiffness at `time` [s]. A closed pair: the
+    /// zero-length spring `−k d`, `d = x_a − x_b`. An open one: the spring
+    /// to its [`Seams::rest_length`] `L`, `−k (|d| − L) d̂` (none while
+    /// `|d| ≤ L`), and at the bound the spring that pulls with `F_max` at
+    /// this gap, stiffness `F_max/(|d| − L)`. The implicit solver takes the
+    /// stiffness isotropic, so a step closes the pair at most to `L` and
+    /// throws no edge past it. (The constant-magnitude pull's own Jacobian,
     /// `(F_max/|d|)(I − d̂ d̂ᵀ)`, has no stiffness along the gap and left
     /// the pull explicit: measured, it threw GarmentCodeData panel edges at
     /// 11 m/s in one 1/60 s step.)
     ///
     /// `target`: an open pair whose straight line passes through the body
     /// ([`crate::forces::seam_targets`]) pulls each of its particles toward
-    /// that meeting point outside the body instead of toward each other,
-    /// with the same bound on the farther one: a shoulder strap is drawn
-    /// up over the shoulder rather than through it.
+    /// that meeting point outside the body, to `L/2` from it, instead of
+    /// toward each other, with the same bound on the farther one: a
+    /// shoulder strap is drawn up over the shoulder rather than through it.
     #[inline]
     pub fn pair_force(
         &self,
@@ -222,37 +258,55 @@ impl Seams {
         positions: &[DVec3],
         closed: bool,
         target: Option<DVec3>,
+        time: f64,
     ) -> PairForce {
         let [a, b] = self.pairs[p];
         let (xa, xb) = (positions[a as usize], positions[b as usize]);
         let d = xa - xb;
         let k = self.stiffness[p];
+        let rest = if closed {
+            0.0
+        } else {
+            self.rest_length(p, time)
+        };
+        // The stiffness at `stretch` [m] beyond the rest length: k, or the
+        // secant that gives the bound.
+        let secant = |stretch: f64| {
+            if closed || k * stretch <= self.max_force[p] {
+                k
+            } else {
+                self.max_force[p] / stretch
+            }
+        };
         match target {
             Some(t) if !closed => {
-                let reach = (t - xa).length().max((t - xb).length());
-                let s = if k * reach <= self.max_force[p] {
-                    k
-                } else {
-                    self.max_force[p] / reach
-                };
-                // s (t − x_a) on a and s (t − x_b) on b, split into the
-                // pair's spring and a common pull toward t.
+                let half = 0.5 * rest;
+                let (ta, tb) = (t - xa, t - xb);
+                let (ra, rb) = (ta.length(), tb.length());
+                let reach = ra.max(rb);
+                if reach <= half {
+                    return PairForce::default();
+                }
+                let s = secant(reach - half);
+                let pull = |r: f64| s * (1.0 - half / r.max(1e-300)).max(0.0);
+                let (fa, fb) = (ta * pull(ra), tb * pull(rb));
+                // f_a on a and f_b on b, split into the pair's spring and a
+                // common pull toward t.
                 PairForce {
-                    force: -d * (0.5 * s),
+                    force: (fa - fb) * 0.5,
                     stiffness: 0.5 * s,
-                    lift: (t - (xa + xb) * 0.5) * s,
+                    lift: (fa + fb) * 0.5,
                     lift_stiffness: 0.5 * s,
                 }
             }
             _ => {
                 let length = d.length();
-                let s = if closed || k * length <= self.max_force[p] {
-                    k
-                } else {
-                    self.max_force[p] / length
-                };
+                if length <= rest {
+                    return PairForce::default();
+                }
+                let s = secant(length - rest);
                 PairForce {
-                    force: -d * s,
+                    force: -d * (s * (1.0 - rest / length)),
                     stiffness: s,
                     ..PairForce::default()
                 }

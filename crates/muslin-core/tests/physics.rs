@@ -547,6 +547,67 @@ fn an_open_seam_does_not_throw_its_edges_past_each_other_in_a_step() {
     }
 }
 
+/// Regression: an open seam pulled its edges together within one 1/60 s
+/// step however far apart they were placed (the GarmentCode shirt at 2 cm:
+/// every seam closed in the first step, the pieces crossing each other in
+/// 1 117 triangle pairs, and the cloth collision then held most particles
+/// every step). Two panels 30 cm apart close at the closing speed,
+/// 0.25 m/s: 25 cm apart after 0.2 s, joined by 1.5 s. With no closing
+/// speed the same seam is shut after the first step.
+#[test]
+fn an_open_seam_closes_at_the_closing_speed_not_in_one_step() {
+    use muslin_core::assembly::assemble;
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::solver::Integrator;
+    let pattern = Pattern {
+        panels: vec![
+            Panel::rectangle("left", 0.2, 0.2),
+            Panel::rectangle("right", 0.2, 0.2),
+        ],
+        // The left panel's right side to the right panel's left side.
+        stitches: vec![Stitch {
+            name: "side".into(),
+            a: EdgeRef { panel: 0, edge: 1 },
+            b: EdgeRef { panel: 1, edge: 3 },
+            right_wrong: false,
+        }],
+        ..Pattern::default()
+    };
+    let sim = |speed: f64| {
+        let mut a = assemble(&pattern, 0.02).unwrap();
+        a.pieces[0].placement.position = DVec3::new(-0.5, 1.0, 0.0);
+        a.pieces[1].placement.position = DVec3::new(0.0, 1.0, 0.0);
+        let mut builder = ModelBuilder::new(Fabric::default());
+        builder.pieces = a.pieces;
+        builder.seams = a.seams;
+        builder.sewing.closing_speed = speed;
+        let mut sim = Simulation::new(builder.build().unwrap(), 1.0 / 60.0);
+        sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+        sim
+    };
+    let gap = |sim: &Simulation| sim.model.seams.gap(0, &sim.state.positions);
+    let mut slow = sim(0.25);
+    assert!((gap(&slow) - 0.3).abs() < 1e-9);
+    slow.run(12, |_| {});
+    let at = gap(&slow);
+    assert!(
+        (0.24..0.27).contains(&at),
+        "{:.1} mm apart after 0.2 s",
+        1e3 * at
+    );
+    slow.run(78, |_| {});
+    assert!(slow.blow_up.is_none(), "{:?}", slow.blow_up);
+    assert!(
+        slow.state.seams_closed_at[0].is_some(),
+        "{:.1} mm apart after 1.5 s",
+        1e3 * gap(&slow)
+    );
+    let mut snap = sim(0.0);
+    snap.step();
+    assert!(gap(&snap) < 0.05, "{:.1} mm", 1e3 * gap(&snap));
+}
+
 /// A seam whose two edges hang on either side of a block, 2 cm below its
 /// top, is sewn over the top (as a shoulder seam over the shoulder): the
 /// straight pull between the edges runs through the block and held them

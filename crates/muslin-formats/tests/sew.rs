@@ -1,8 +1,8 @@
 //! Garment assembly on the body the patterns were drafted for
 //! (`bodies/mean_all.obj`): every seam closed, nothing inside the body,
 //! settled, and the garment where it belongs — these with self-collision
-//! off (with it, the default, the shirt's sleeve seam ends at 3.3 mm and
-//! rand_14JTBA2OBL does not settle in 10 s: issue note) — and with
+//! off (with it, the default, the shirt ends with three seams 4–10 mm
+//! open: docs/benchmarks.md, "Sewing at a closing speed") — and with
 //! self-collision on, no cloth through cloth. At 2 cm spacing to keep the
 //! test short (the benchmark sews at 1 cm).
 
