@@ -86,9 +86,10 @@ fn sample(name: &str) -> String {
 /// shirt over a fitted waistband and an asymmetric circle skirt, and a
 /// shirt over a godet skirt. The waists (`lower_interface`) are held while
 /// sewing; the shirts stay on the shoulders since the open seams pull hard
-/// enough to move whole panels (`Sewing::pull_strain`). Of the 30 samples
-/// here 13 pass (two more are left out for time) and the others do not yet
-/// (docs/benchmarks.md, "Sewing with a strong pull"): most shirts end with
+/// enough to move whole panels (`Sewing::pull_strain`), closing at
+/// `Sewing::closing_speed`. Of the 30 samples here 12 pass (one more,
+/// rand_3K71N2J4TJ, is left out for time) and the others do not yet
+/// (docs/benchmarks.md, "Sewing at a closing speed"): most shirts end with
 /// their top 1–9 cm under the shoulder mark, long skirts hang below the
 /// soles, two skirts slide off the hips once the waist is let go.
 #[test]
