@@ -494,6 +494,25 @@ fn a_held_waist_stays_where_it_was_placed_while_the_skirt_is_sewn_to_it() {
     assert!(free > 0.02, "the free band moved only {:.1} mm", 1e3 * free);
 }
 
+/// Two 20 cm square panels, the left one's right side (edge 1) sewn to
+/// the right one's left side (edge 3).
+fn side_by_side() -> muslin_core::pattern::Pattern {
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    Pattern {
+        panels: vec![
+            Panel::rectangle("left", 0.2, 0.2),
+            Panel::rectangle("right", 0.2, 0.2),
+        ],
+        stitches: vec![Stitch {
+            name: "side".into(),
+            a: EdgeRef { panel: 0, edge: 1 },
+            b: EdgeRef { panel: 1, edge: 3 },
+            right_wrong: false,
+        }],
+        ..Pattern::default()
+    }
+}
+
 /// Regression: an open seam's bounded pull entered the implicit solve with
 /// no stiffness along its gap (the constant-magnitude pull's own Jacobian),
 /// so it acted explicitly and one 1/60 s step threw the sewn edges past each
@@ -503,24 +522,9 @@ fn a_held_waist_stays_where_it_was_placed_while_the_skirt_is_sewn_to_it() {
 fn an_open_seam_does_not_throw_its_edges_past_each_other_in_a_step() {
     use muslin_core::assembly::assemble;
     use muslin_core::implicit::ImplicitSettings;
-    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
     use muslin_core::solver::Integrator;
-    let pattern = Pattern {
-        panels: vec![
-            Panel::rectangle("left", 0.2, 0.2),
-            Panel::rectangle("right", 0.2, 0.2),
-        ],
-        // The left panel's right side (edge 1) to the right panel's left
-        // side (edge 3), 1.5 cm apart in one plane.
-        stitches: vec![Stitch {
-            name: "side".into(),
-            a: EdgeRef { panel: 0, edge: 1 },
-            b: EdgeRef { panel: 1, edge: 3 },
-            right_wrong: false,
-        }],
-        ..Pattern::default()
-    };
-    let mut a = assemble(&pattern, 0.02).unwrap();
+    // 1.5 cm apart in one plane.
+    let mut a = assemble(&side_by_side(), 0.02).unwrap();
     a.pieces[0].placement.position = DVec3::new(-0.215, 1.0, 0.0);
     a.pieces[1].placement.position = DVec3::new(0.0, 1.0, 0.0);
     let mut builder = ModelBuilder::new(Fabric::default());
@@ -558,24 +562,9 @@ fn an_open_seam_does_not_throw_its_edges_past_each_other_in_a_step() {
 fn an_open_seam_closes_at_the_closing_speed_not_in_one_step() {
     use muslin_core::assembly::assemble;
     use muslin_core::implicit::ImplicitSettings;
-    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
     use muslin_core::solver::Integrator;
-    let pattern = Pattern {
-        panels: vec![
-            Panel::rectangle("left", 0.2, 0.2),
-            Panel::rectangle("right", 0.2, 0.2),
-        ],
-        // The left panel's right side to the right panel's left side.
-        stitches: vec![Stitch {
-            name: "side".into(),
-            a: EdgeRef { panel: 0, edge: 1 },
-            b: EdgeRef { panel: 1, edge: 3 },
-            right_wrong: false,
-        }],
-        ..Pattern::default()
-    };
     let sim = |speed: f64| {
-        let mut a = assemble(&pattern, 0.02).unwrap();
+        let mut a = assemble(&side_by_side(), 0.02).unwrap();
         a.pieces[0].placement.position = DVec3::new(-0.5, 1.0, 0.0);
         a.pieces[1].placement.position = DVec3::new(0.0, 1.0, 0.0);
         let mut builder = ModelBuilder::new(Fabric::default());
