@@ -127,12 +127,8 @@ pub fn seam_targets(
             }
             let mid = (positions[*a as usize] + positions[*b as usize]) * 0.5;
             let object = model.objects.iter().find(|o| o.contains(mid))?;
-            // The nearest surface: search rings of growing radius.
-            [0.02, 0.05, 0.1, 0.2, 0.5].iter().find_map(|&r| {
-                object
-                    .closest_within(mid, r)
-                    .map(|q| q + (q - mid).normalize_or_zero() * ROUTE_CLEARANCE)
-            })
+            let q = object.closest_in_rings(mid, &[0.02, 0.05, 0.1, 0.2, 0.5])?;
+            Some(q + (q - mid).normalize_or_zero() * ROUTE_CLEARANCE)
         })
         .with_min_len(256)
         .collect_into_vec(out);

@@ -458,10 +458,7 @@ fn push_out_of_objects(model: &mut Model) -> usize {
             if !o.contains(*x) {
                 continue;
             }
-            let Some(q) = [0.05, 0.2, 1.0]
-                .into_iter()
-                .find_map(|r| o.closest_within(*x, r))
-            else {
+            let Some(q) = o.closest_in_rings(*x, &[0.05, 0.2, 1.0]) else {
                 continue;
             };
             let out = (q - *x).normalize_or_zero();

@@ -6,10 +6,10 @@
 //! Each pair `(a, b)` is a zero-length spring of stiffness `k` [N/m]
 //! between the two particles. While the seam is open it pulls to a length
 //! that shrinks from the pair's distance at the start at
-//! [`Sewing::closing_speed`], so the pieces come together over many steps (all at once, the GarmentCode shirt's seams
-//! closed in one 1/60 s step and its pieces crossed each other), and its
-//! force is bounded:
-//! the seam pulls with at most the line force `ε_pull k_fabric` [N/m] along
+//! [`Sewing::closing_speed`], so the pieces come together over many steps
+//! (all at once, the GarmentCode shirt's seams closed in one 1/60 s step
+//! and its pieces crossed each other), and its force is bounded: the seam
+//! pulls with at most the line force `ε_pull k_fabric` [N/m] along
 //! its length (each pair its share, the pair spacing times that), and at
 //! most the force that accelerates the lighter particle at `a_max`. With
 //! `ε_pull` = 3 the pull moves whole panels, not only their edges: with
@@ -20,9 +20,9 @@
 //! pull"). The implicit solver takes the bounded pull as the spring that
 //! gives it at the current gap (stiffness `F_max/(|d| − L)`, L the length
 //! it pulls to), so a step closes at most to L and throws no edge past it.
-//! An open pair whose straight line runs through the body is pulled to a meeting point beside the body
-//! instead ([`Seams::pair_force`]). Once every
-//! pair of the seam is within the closing gap the seam is closed for good:
+//! An open pair whose straight line runs through the body is pulled to a
+//! meeting point beside the body instead ([`Seams::pair_force`]). Once
+//! every pair of the seam is within the closing gap the seam is closed for good:
 //! the bound is lifted and the spring holds the two edges joined, with a
 //! gap of the fabric's own stretch under the load.
 //! (Joining happens at [`Sewing::join_gap`], a little wider than the

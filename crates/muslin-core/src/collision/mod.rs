@@ -267,6 +267,12 @@ impl CollisionObject {
         best.map(|b| b.1)
     }
 
+    /// The nearest point of the object's faces to `p`, searched within each
+    /// of the growing `radii` [m] in turn (the first that holds a face).
+    pub fn closest_in_rings(&self, p: DVec3, radii: &[f64]) -> Option<DVec3> {
+        radii.iter().find_map(|&r| self.closest_within(p, r))
+    }
+
     /// Distance from `p` to the nearest face within `radius` [m], if any.
     pub fn distance_within(&self, p: DVec3, radius: f64) -> Option<f64> {
         let mut best: Option<f64> = None;
