@@ -657,3 +657,56 @@ fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
     }
     assert_eq!(sim.penetrations(), 0);
 }
+
+/// Crossings of the ray from `p` along `dir` with every triangle of `mesh`
+/// (no grid): the reference for the inside test.
+fn brute_force_inside(mesh: &TriMesh, p: DVec3, dir: DVec3) -> bool {
+    let mut crossings = 0;
+    for t in 0..mesh.triangles.len() {
+        let [a, b, c] = mesh.triangle(t);
+        let (e1, e2) = (b - a, c - a);
+        let q = dir.cross(e2);
+        let det = e1.dot(q);
+        if det.abs() < 1e-18 {
+            continue;
+        }
+        let s = p - a;
+        let u = s.dot(q) / det;
+        let r = s.cross(e1);
+        let v = dir.dot(r) / det;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && e2.dot(r) / det > 0.0 {
+            crossings += 1;
+        }
+    }
+    crossings % 2 == 1
+}
+
+/// The inside test casts its ray along whichever axis crosses the fewest
+/// grid cells: on the (non-convex) dress form it agrees with a ray tested
+/// against every face, at points spread through the whole box.
+#[test]
+fn the_inside_test_agrees_with_every_face_whatever_ray_it_casts() {
+    use muslin_core::collision::CollisionObject;
+    use muslin_core::GridSpec;
+    let m = shapes::DressFormMeasurements::standard(shapes::StandardSize::Eu38);
+    let mesh = shapes::dress_form(&m, 8000);
+    let object = CollisionObject::new("form", &mesh, GridSpec::Auto, 0.002, 0.01);
+    let b = mesh.bounds();
+    // An irrational-looking direction never grazes an edge of the form.
+    let dir = DVec3::new(0.8, 0.3, 0.52).normalize();
+    let (mut inside, mut n) = (0, 0);
+    for i in 0..13 {
+        for j in 0..29 {
+            for k in 0..11 {
+                let f = DVec3::new(i as f64 + 0.37, j as f64 + 0.61, k as f64 + 0.19)
+                    / DVec3::new(13.0, 29.0, 11.0);
+                let p = b.min + f * b.size();
+                let expected = brute_force_inside(&mesh, p, dir);
+                assert_eq!(object.contains(p), expected, "at {p}");
+                inside += expected as u32;
+                n += 1;
+            }
+        }
+    }
+    assert!(inside > n / 5 && inside < n, "{inside} of {n} inside");
+}

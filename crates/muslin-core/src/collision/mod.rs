@@ -226,16 +226,34 @@ impl CollisionObject {
     }
 
     /// Is `p` inside this closed object? Parity of the crossings of a ray
-    /// along +x (retried along +y, +z when it grazes an edge). Open objects
-    /// have no inside: always false.
+    /// along an axis: the direction (±x, ±y, ±z) that crosses the fewest
+    /// grid cells to the grid's edge first, the next when it grazes an edge
+    /// (for a closed surface the parity is the same along every ray; the
+    /// +x ray alone crossed 27 cells of the GarmentCode body's 27 × 35 × 7
+    /// grid where a ±z ray crosses at most 7). Open objects have no inside:
+    /// always false.
     pub fn contains(&self, p: DVec3) -> bool {
         if !self.closed || !self.bounds.contains(p) {
             return false;
         }
-        'axis: for dir in [DVec3::X, DVec3::Y, DVec3::Z] {
-            let far = p + dir * (self.grid.bounds.size().dot(dir) + 1.0);
+        let g = &self.grid.bounds;
+        let size = g.size().max(DVec3::splat(1e-300));
+        let mut dirs = [(0.0, DVec3::X); 6];
+        let mut k = 0;
+        for axis in 0..3 {
+            let cells = self.grid.dims[axis] as f64 / size[axis];
+            let mut d = DVec3::ZERO;
+            d[axis] = 1.0;
+            dirs[k] = ((g.max[axis] - p[axis]) * cells, d);
+            dirs[k + 1] = ((p[axis] - g.min[axis]) * cells, -d);
+            k += 2;
+        }
+        dirs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut hits: Vec<(u32, f64)> = Vec::new();
+        'axis: for (_, dir) in dirs {
+            let far = p + dir * (size.dot(dir.abs()) + 1.0);
             let ray_box = Aabb::from_points([p, far]);
-            let mut hits: Vec<(u32, f64)> = Vec::new();
+            hits.clear();
             let mut grazing = false;
             self.grid.for_each_face_near(&ray_box, |f| {
                 if let Some((t, near_edge)) = raycast_face(&self.faces[f as usize], p, dir) {
