@@ -302,10 +302,17 @@ impl SpatialHash {
         }
     }
 
-    /// Calls `f(b)` once for every box `b > a` overlapping box `a`, in a
-    /// fixed order: a pair is taken in the one cell holding the low corner
-    /// of the boxes' intersection, so no list needs sorting.
-    fn for_each_overlap(&self, boxes: &[Aabb], a: u32, mut f: impl FnMut(u32)) {
+    /// Calls `f(b)` once for every box `b` that `take(b)` accepts and that
+    /// overlaps box `a`, in a fixed order: a pair is taken in the one cell
+    /// holding the low corner of the boxes' intersection, so no list needs
+    /// sorting.
+    fn for_each_overlap(
+        &self,
+        boxes: &[Aabb],
+        a: u32,
+        take: impl Fn(u32) -> bool,
+        mut f: impl FnMut(u32),
+    ) {
         let ba = &boxes[a as usize];
         let (lo, hi) = clamped_range(ba, self.inv_cell);
         for z in lo[2]..=hi[2] {
@@ -314,7 +321,7 @@ impl SpatialHash {
                     let k = bucket([x, y, z], self.mask) as usize;
                     let mut last = u32::MAX;
                     for &b in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
-                        if b <= a || b == last {
+                        if b == last || !take(b) {
                             continue;
                         }
                         last = b;
@@ -526,7 +533,7 @@ pub fn push(
     };
     let h = cloth.thickness;
     let mut report = ClothStepReport::default();
-    find_pairs(model, cloth, x0, x, margin(cloth), scratch);
+    find_pairs(model, cloth, x0, x, margin(cloth), None, scratch);
     scratch.before.clear();
     scratch.before.extend_from_slice(x);
 
@@ -660,16 +667,23 @@ pub fn fail_safe(
 ) {
     let n = model.particle_count();
     // Fail-safe: no trajectory may cross. The pairs found hold for the
-    // trajectories as they now are unless a push moved a particle by more
-    // than the margin: then they are found again.
-    let moved = x
+    // trajectories as they now are, except those of a particle a push moved
+    // by more than the margin: the pairs of the triangles around such
+    // particles are found again and added (a pair found before that no
+    // longer comes near cannot cross, so keeping it changes nothing).
+    let far: Vec<bool> = x
         .par_iter()
         .zip(scratch.before.par_iter())
         .with_min_len(4096)
-        .map(|(x, b)| (*x - *b).length())
-        .reduce(|| 0.0, f64::max);
-    if moved > margin(cloth) {
-        find_pairs(model, cloth, x0, x, 0.0, scratch);
+        .map(|(x, b)| (*x - *b).length() > margin(cloth))
+        .collect();
+    if far.iter().any(|&f| f) {
+        let dirty: Vec<bool> = model
+            .triangles
+            .iter()
+            .map(|t| t.iter().any(|&i| far[i as usize]))
+            .collect();
+        find_pairs(model, cloth, x0, x, 0.0, Some(&dirty), scratch);
     }
     scratch.held.clear();
     scratch.held.resize(n, false);
@@ -748,13 +762,16 @@ fn margin(cloth: &ClothCollision) -> f64 {
 /// whose swept boxes overlap. A pair is dropped when its distance at the
 /// start, less the distance its particles travel, is still more than the
 /// thickness (distance is 1-Lipschitz in the motion): this leaves out the
-/// flat neighbourhood of each particle.
+/// flat neighbourhood of each particle. With `dirty` (per triangle) only
+/// the pairs of the dirty triangles are searched, and added to the pairs
+/// already there.
 fn find_pairs(
     model: &Model,
     cloth: &ClothCollision,
     x0: &[DVec3],
     x1: &[DVec3],
     margin: f64,
+    dirty: Option<&[bool]>,
     scratch: &mut ClothScratch,
 ) {
     // Boxes grown by the margin, pairs kept within twice it: the pairs
@@ -845,12 +862,22 @@ fn find_pairs(
         .map(|c| {
             let mut out = Vec::new();
             for ta in (c * CHUNK) as u32..((c + 1) * CHUNK).min(nt) as u32 {
+                // Each pair of boxes once: from the lower index, or, in a
+                // search of the dirty triangles, from the dirty one (the
+                // lower when both are).
+                let take = |tb: u32| match dirty {
+                    None => tb > ta,
+                    Some(d) => tb != ta && (tb > ta || !d[tb as usize]),
+                };
+                if dirty.is_some_and(|d| !d[ta as usize]) {
+                    continue;
+                }
                 let (va, ea) = (
                     model.triangles[ta as usize],
                     cloth.triangle_edges[ta as usize],
                 );
                 let own_a = cloth.owned[ta as usize];
-                hash.for_each_overlap(boxes, ta, |tb| {
+                hash.for_each_overlap(boxes, ta, take, |tb| {
                     let (vb, eb) = (
                         model.triangles[tb as usize],
                         cloth.triangle_edges[tb as usize],
@@ -879,7 +906,9 @@ fn find_pairs(
             out
         })
         .collect();
-    scratch.pairs.clear();
+    if dirty.is_none() {
+        scratch.pairs.clear();
+    }
     scratch.pairs.extend(found.into_iter().flatten());
 }
 
@@ -1109,15 +1138,20 @@ fn intersecting_pairs(
             let a = model.triangles[t as usize];
             let pa = a.map(|i| positions[i as usize]);
             let mut out = Vec::new();
-            hash.for_each_overlap(&boxes, t, |u| {
-                let b = model.triangles[u as usize];
-                if !keep(t, u) || a.iter().any(|&i| b.iter().any(|&j| cloth.related(i, j))) {
-                    return;
-                }
-                if triangles_intersect(pa, b.map(|i| positions[i as usize])) {
-                    out.push((t, u));
-                }
-            });
+            hash.for_each_overlap(
+                &boxes,
+                t,
+                |u| u > t,
+                |u| {
+                    let b = model.triangles[u as usize];
+                    if !keep(t, u) || a.iter().any(|&i| b.iter().any(|&j| cloth.related(i, j))) {
+                        return;
+                    }
+                    if triangles_intersect(pa, b.map(|i| positions[i as usize])) {
+                        out.push((t, u));
+                    }
+                },
+            );
             out
         })
         .collect();
@@ -1169,7 +1203,65 @@ pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::floor_i64;
+    use super::{find_pairs, floor_i64, margin, ClothScratch, Pair};
+    use crate::{Contour, DVec3, ModelBuilder, Piece, Placement, SelfCollision};
+
+    fn key(p: &Pair) -> (u8, u32, u32) {
+        match *p {
+            Pair::VertexFace { p, t, .. } => (0, p, t),
+            Pair::EdgeEdge { a, b, .. } => (1, a, b),
+        }
+    }
+
+    /// The fail-safe's search of the dirty triangles alone, added to the
+    /// pairs found before the push, holds every pair a search of the whole
+    /// cloth would find: two sheets 6 mm apart, the upper one dented 5 mm
+    /// (more than the margin) towards the lower after the pairs were found.
+    #[test]
+    fn searching_the_dirty_triangles_finds_every_pair_a_full_search_does() {
+        let sheet = |name: &str, y: f64| {
+            let mut p = Piece::new(name, Contour::rectangle(0.1, 0.1), 0.01);
+            p.placement = Placement::horizontal(DVec3::new(0.0, y, 0.0));
+            p
+        };
+        let mut builder = ModelBuilder::new(crate::Fabric::default());
+        builder.pieces = vec![sheet("low", 0.0), sheet("high", 0.006)];
+        builder.self_collision = Some(SelfCollision::default());
+        let model = builder.build().unwrap();
+        let cloth = model.self_collision.as_ref().unwrap();
+        let x0 = model.initial_positions.clone();
+        let high = |p: DVec3| p.y > 0.003;
+        let x1: Vec<DVec3> = x0
+            .iter()
+            .map(|&p| if high(p) { p - DVec3::Y * 0.0005 } else { p })
+            .collect();
+        let centre = DVec3::new(0.05, 0.006, -0.05);
+        let dented = |p: DVec3| high(p) && (p - centre).length() < 0.025;
+        let x2: Vec<DVec3> = x1
+            .iter()
+            .map(|&p| if dented(p) { p - DVec3::Y * 0.005 } else { p })
+            .collect();
+        assert!(x0.iter().filter(|&&p| dented(p)).count() >= 9);
+
+        let mut s = ClothScratch::default();
+        find_pairs(&model, cloth, &x0, &x1, margin(cloth), None, &mut s);
+        let before = s.pairs.len();
+        let dirty: Vec<bool> = model
+            .triangles
+            .iter()
+            .map(|t| t.iter().any(|&i| dented(x0[i as usize])))
+            .collect();
+        find_pairs(&model, cloth, &x0, &x2, 0.0, Some(&dirty), &mut s);
+        let incremental: std::collections::BTreeSet<_> = s.pairs.iter().map(key).collect();
+        assert!(s.pairs.len() > before, "the dent adds pairs");
+
+        let mut full = ClothScratch::default();
+        find_pairs(&model, cloth, &x0, &x2, 0.0, None, &mut full);
+        let full: std::collections::BTreeSet<_> = full.pairs.iter().map(key).collect();
+        assert!(!full.is_empty());
+        let missing: Vec<_> = full.difference(&incremental).collect();
+        assert!(missing.is_empty(), "missed {missing:?}");
+    }
 
     #[test]
     fn floor_without_libm_matches_floor_everywhere() {
