@@ -225,6 +225,8 @@ struct SpatialHash {
     mask: u64,
     starts: Vec<u32>,
     items: Vec<u32>,
+    /// Per box, the cell of its low corner.
+    lo: Vec<[i64; 3]>,
 }
 
 /// `t.floor() as i64`, without the call into libm that `floor` is on the
@@ -300,11 +302,17 @@ impl SpatialHash {
             self.items[fill[k as usize] as usize] = i;
             fill[k as usize] += 1;
         }
+        boxes
+            .par_iter()
+            .with_min_len(4096)
+            .map(|b| cells_of(b.min, inv))
+            .collect_into_vec(&mut self.lo);
     }
 
     /// Calls `f(b)` once for every box `b` that `take(b)` accepts and that
     /// overlaps box `a`, in a fixed order: a pair is taken in the one cell
-    /// holding the low corner of the boxes' intersection, so no list needs
+    /// holding the low corner of the boxes' intersection (the larger of
+    /// their low corners' cells, kept from the build), so no list needs
     /// sorting.
     fn for_each_overlap(
         &self,
@@ -329,9 +337,8 @@ impl SpatialHash {
                         if !ba.overlaps(bb) {
                             continue;
                         }
-                        let corner = cells_of(ba.min.max(bb.min), self.inv_cell);
-                        let cell = [0, 1, 2].map(|k| corner[k].max(lo[k]));
-                        if cell == [x, y, z] {
+                        let lb = &self.lo[b as usize];
+                        if [0, 1, 2].map(|k| lo[k].max(lb[k])) == [x, y, z] {
                             f(b);
                         }
                     }
