@@ -7,6 +7,7 @@ import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { BODY, PIECES, SEAM_CLOSED, SEAM_FABRIC, SEAM_OPEN, niceCeil, ramp, rampCss } from "./colors";
 import { decodeFrames, float32, framePositions, uint32, type Frames, type RunData, type Seam } from "./data";
+import { coarsen } from "./coarse";
 
 type Mode = "fabric" | "strain" | "contact" | "seams";
 type View = "front" | "side" | "back";
@@ -35,7 +36,13 @@ interface Api {
   garmentBox(): { x0: number; y0: number; x1: number; y1: number; canvas: DOMRect };
   /** Plays one recorded frame per displayed frame for `seconds`; the display rate. */
   benchPlay(seconds: number): Promise<{ fps: number; shown: number }>;
+  /** Which garment mesh is drawn: the full one, the coarse one, or "auto"
+   * (coarse while playing a large recording or on a software GL); returns
+   * the triangle counts. */
+  detail(level: Detail): { full: number; coarse: number; auto: boolean };
 }
+
+type Detail = "full" | "coarse" | "auto";
 
 const $ = (id: string) => document.getElementById(id) as HTMLElement;
 
@@ -111,6 +118,11 @@ async function main(): Promise<void> {
   controls.enableDamping = false;
 
   const bounds = new THREE.Box3();
+  // While the coarse garment is drawn the body's depth is pushed back a
+  // little: the coarse chords cut under cloth resting a thickness off the
+  // body (on the demo's skirt, at 1 × 120 most of the body showing through
+  // was gone).
+  const bodyMaterial = new THREE.MeshLambertMaterial({ color: BODY, side: THREE.DoubleSide, polygonOffsetFactor: 1, polygonOffsetUnits: 120 });
   if (data.object) {
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute("position", new THREE.BufferAttribute(await float32(data.object.positions), 3));
@@ -118,7 +130,7 @@ async function main(): Promise<void> {
     geometry.computeVertexNormals();
     geometry.computeBoundingBox();
     bounds.union(geometry.boundingBox as THREE.Box3);
-    const body = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ color: BODY, side: THREE.DoubleSide }));
+    const body = new THREE.Mesh(geometry, bodyMaterial);
     scene.add(body);
   }
 
@@ -145,6 +157,26 @@ async function main(): Promise<void> {
     if (order[2] < n) taken[order[2]] = 1;
     index.set(order, 3 * f);
     lastVertex[f] = order[2];
+  }
+  // The coarse mesh drawn while playing (coarse.ts): its faces' colours go
+  // on last vertices of their own where a particle is free (no full face's
+  // last vertex, no other coarse face's), else they show a neighbour's.
+  const coarse = coarsen(triangles, n);
+  const coarseT = coarse.index.length / 3;
+  const coarseLast = new Int32Array(coarseT).fill(-1);
+  {
+    const used = new Uint8Array(n);
+    for (let f = 0; f < t; f++) if (lastVertex[f] < n) used[lastVertex[f]] = 1;
+    const ci = coarse.index;
+    for (let f = 0; f < coarseT; f++) {
+      const a = ci[3 * f], b = ci[3 * f + 1], c = ci[3 * f + 2];
+      const free = [c, a, b].findIndex((v) => !used[v]);
+      if (free < 0) continue;
+      const order = [[a, b, c], [b, c, a], [c, a, b]][free];
+      ci.set(order, 3 * f);
+      used[order[2]] = 1;
+      coarseLast[f] = order[2];
+    }
   }
   const copyOf = Uint32Array.from(copies);
   const m = n + copyOf.length;
@@ -173,6 +205,19 @@ async function main(): Promise<void> {
   const cloth = new THREE.Mesh(clothGeometry, clothMaterial);
   cloth.frustumCulled = false;
   scene.add(cloth);
+  const coarseGeometry = new THREE.BufferGeometry();
+  coarseGeometry.setAttribute("position", positionAttr);
+  coarseGeometry.setAttribute("normal", normalAttr);
+  coarseGeometry.setAttribute("color", colorAttr);
+  coarseGeometry.setIndex(new THREE.BufferAttribute(coarse.index, 1));
+  const coarseCloth = new THREE.Mesh(coarseGeometry, clothMaterial);
+  coarseCloth.frustumCulled = false;
+  coarseCloth.visible = false;
+  scene.add(coarseCloth);
+  // Worth it where the triangles are many and small (a coarse version of
+  // a coarse mesh shows its chords: the demo's bust).
+  const coarseWhilePlaying = t > 20000 && coarseT < 0.6 * t;
+  let detail: Detail = "auto";
   for (let k = 0; k < 3 * n; k += 3) {
     bounds.min.set(Math.min(bounds.min.x, current[k]), Math.min(bounds.min.y, current[k + 1]), Math.min(bounds.min.z, current[k + 2]));
     bounds.max.set(Math.max(bounds.max.x, current[k]), Math.max(bounds.max.y, current[k + 1]), Math.max(bounds.max.z, current[k + 2]));
@@ -274,24 +319,36 @@ async function main(): Promise<void> {
   function paint(): void {
     if (mode === "strain") computeStrain(current);
     for (let f = 0; f < t; f++) {
-      if (mode === "fabric") {
-        const c = PIECES[pieceOfFace[f]];
-        faceColor[0] = c[0]; faceColor[1] = c[1]; faceColor[2] = c[2];
-      } else if (mode === "strain") {
-        if (restEdges) ramp(strain[f] / strainScale, faceColor, 0);
-        else [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
-      } else if (mode === "contact") {
-        if (pressure && facePressure[f] > 0) ramp(facePressure[f] / pressureScale, faceColor, 0);
-        else [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
-      } else {
-        [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
-      }
+      colourOf(f);
       const k = 3 * lastVertex[f];
       vertexColors[k] = faceColor[0];
       vertexColors[k + 1] = faceColor[1];
       vertexColors[k + 2] = faceColor[2];
     }
+    for (let f = 0; f < coarseT; f++) {
+      if (coarseLast[f] < 0) continue;
+      colourOf(coarse.source[f]);
+      const k = 3 * coarseLast[f];
+      vertexColors[k] = faceColor[0];
+      vertexColors[k + 1] = faceColor[1];
+      vertexColors[k + 2] = faceColor[2];
+    }
     colorAttr.needsUpdate = true;
+  }
+  /** Face f's colour in the current mode, into `faceColor`. */
+  function colourOf(f: number): void {
+    if (mode === "fabric") {
+      const c = PIECES[pieceOfFace[f]];
+      faceColor[0] = c[0]; faceColor[1] = c[1]; faceColor[2] = c[2];
+    } else if (mode === "strain") {
+      if (restEdges) ramp(strain[f] / strainScale, faceColor, 0);
+      else [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
+    } else if (mode === "contact") {
+      if (pressure && facePressure[f] > 0) ramp(facePressure[f] / pressureScale, faceColor, 0);
+      else [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
+    } else {
+      [faceColor[0], faceColor[1], faceColor[2]] = SEAM_FABRIC;
+    }
   }
 
   function updateLegend(): void {
@@ -388,6 +445,7 @@ async function main(): Promise<void> {
     playing = false;
     if (wanted) wanted.play = false;
     playButton.textContent = "Play";
+    requestRender(); // the full mesh again
   }
   playButton.addEventListener("click", () => (playing ? pause() : play()));
 
@@ -458,8 +516,13 @@ async function main(): Promise<void> {
       if (i !== frame) showFrame(i);
       if (isFinal(i)) pause();
     }
+    const moving = playing || benchFrames >= 0;
+    const useCoarse = detail === "coarse" || (detail === "auto" && moving && coarseWhilePlaying);
+    coarseCloth.visible = useCoarse;
+    bodyMaterial.polygonOffset = useCoarse;
+    cloth.visible = !useCoarse;
     renderer.render(scene, camera);
-    if (playing || benchFrames >= 0) requestRender();
+    if (moving) requestRender();
   }
   controls.addEventListener("change", requestRender);
 
@@ -528,6 +591,12 @@ async function main(): Promise<void> {
       }
       return { x0, y0, x1, y1, canvas: rect };
     },
+    detail(level) {
+      if (!["full", "coarse", "auto"].includes(level)) throw new Error(`unknown detail ${level}`);
+      detail = level;
+      requestRender();
+      return { full: t, coarse: coarseT, auto: coarseWhilePlaying };
+    },
     benchPlay(seconds) {
       pause();
       return new Promise((resolve) => {
@@ -537,6 +606,7 @@ async function main(): Promise<void> {
         setTimeout(() => {
           const shown = benchFrames;
           benchFrames = -1;
+          requestRender();
           resolve({ fps: shown / ((performance.now() - start) / 1000), shown });
         }, seconds * 1000);
       });

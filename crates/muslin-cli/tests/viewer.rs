@@ -599,6 +599,23 @@ fn page_draws_the_garment_in_headless_chromium() {
         "the body is drawn"
     );
 
+    // The coarse mesh drawn while playing covers the same garment with
+    // fewer triangles, in its colours.
+    let counts = browser.eval("window.muslin.detail('coarse')");
+    let (full, coarse) = (
+        counts["full"].as_u64().unwrap(),
+        counts["coarse"].as_u64().unwrap(),
+    );
+    assert!(coarse > 0 && coarse * 3 < full, "{counts}");
+    let coarse_pic = browser.screenshot();
+    let coarse_inside = coarse_pic.count(garment, is_garment_blue);
+    assert!(
+        coarse_inside * 10 > inside * 8 && coarse_inside * 100 < inside * 105,
+        "coarse mesh: {coarse_inside} garment-blue pixels, full mesh {inside}"
+    );
+    assert!(coarse_pic.count(canvas, is_garment_blue) - coarse_inside < inside / 20);
+    browser.eval("window.muslin.detail('auto')");
+
     for mode in ["strain", "contact", "seams"] {
         browser.eval(&format!("window.muslin.setMode('{mode}')"));
         let pic = browser.screenshot();
@@ -681,14 +698,21 @@ fn bench_page_with_50k_particles_and_300_frames() {
         "(() => { const t = performance.now(); for (let i = 0; i < 20; i++) window.muslin.setFrame(i); return (performance.now() - t) / 20; })()",
     );
     eprintln!("frame update (JS, no drawing): {update_ms} ms");
+    // The full mesh drawn while playing, then the default (auto: the
+    // coarse mesh while playing a recording this large).
+    let counts = browser.eval("window.muslin.detail('full')");
+    let full = browser.eval("window.muslin.benchPlay(5)");
+    browser.eval("window.muslin.detail('auto')");
     let played = browser.eval("window.muslin.benchPlay(5)");
     browser.eval("window.muslin.setMode('strain')");
     let strain = browser.eval("window.muslin.benchPlay(5)");
+    let fps = |v: &Value| v["fps"].as_f64().unwrap();
     eprintln!(
-        "page {:.1} MB, {frames} timeline entries: loaded (first drawn scene) in {load_ms:.0} ms, frames decoded in {frames_ms:.0} ms; playing {:.1} fps (fabric), {:.1} fps (strain)",
+        "page {:.1} MB, {frames} timeline entries: loaded (first drawn scene) in {load_ms:.0} ms, frames decoded in {frames_ms:.0} ms; playing {:.1} fps (fabric), {:.1} fps (strain); {:.1} fps drawing the full mesh (fabric); triangles {counts}",
         size as f64 / 1e6,
-        played["fps"].as_f64().unwrap(),
-        strain["fps"].as_f64().unwrap()
+        fps(&played),
+        fps(&strain),
+        fps(&full),
     );
     assert!(
         browser.errors.is_empty(),
