@@ -37,8 +37,8 @@ interface Api {
   /** Plays one recorded frame per displayed frame for `seconds`; the display rate. */
   benchPlay(seconds: number): Promise<{ fps: number; shown: number }>;
   /** Which garment mesh is drawn: the full one, the coarse one, or "auto"
-   * (coarse while playing a large recording or on a software GL); returns
-   * the triangle counts. */
+   * (coarse while playing a recording of more than 20 000 triangles);
+   * returns the triangle counts. */
   detail(level: Detail): { full: number; coarse: number; auto: boolean };
 }
 
@@ -318,22 +318,14 @@ async function main(): Promise<void> {
   const faceColor = [0, 0, 0];
   function paint(): void {
     if (mode === "strain") computeStrain(current);
-    for (let f = 0; f < t; f++) {
-      colourOf(f);
-      const k = 3 * lastVertex[f];
-      vertexColors[k] = faceColor[0];
-      vertexColors[k + 1] = faceColor[1];
-      vertexColors[k + 2] = faceColor[2];
-    }
-    for (let f = 0; f < coarseT; f++) {
-      if (coarseLast[f] < 0) continue;
-      colourOf(coarse.source[f]);
-      const k = 3 * coarseLast[f];
-      vertexColors[k] = faceColor[0];
-      vertexColors[k + 1] = faceColor[1];
-      vertexColors[k + 2] = faceColor[2];
-    }
+    for (let f = 0; f < t; f++) colourVertex(lastVertex[f], f);
+    for (let f = 0; f < coarseT; f++) if (coarseLast[f] >= 0) colourVertex(coarseLast[f], coarse.source[f]);
     colorAttr.needsUpdate = true;
+  }
+  /** Vertex v takes full face f's colour in the current mode. */
+  function colourVertex(v: number, f: number): void {
+    colourOf(f);
+    vertexColors.set(faceColor, 3 * v);
   }
   /** Face f's colour in the current mode, into `faceColor`. */
   function colourOf(f: number): void {

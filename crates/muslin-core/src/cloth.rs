@@ -869,6 +869,9 @@ fn find_pairs(
         .map(|c| {
             let mut out = Vec::new();
             for ta in (c * CHUNK) as u32..((c + 1) * CHUNK).min(nt) as u32 {
+                if dirty.is_some_and(|d| !d[ta as usize]) {
+                    continue;
+                }
                 // Each pair of boxes once: from the lower index, or, in a
                 // search of the dirty triangles, from the dirty one (the
                 // lower when both are).
@@ -876,9 +879,6 @@ fn find_pairs(
                     None => tb > ta,
                     Some(d) => tb != ta && (tb > ta || !d[tb as usize]),
                 };
-                if dirty.is_some_and(|d| !d[ta as usize]) {
-                    continue;
-                }
                 let (va, ea) = (
                     model.triangles[ta as usize],
                     cloth.triangle_edges[ta as usize],
