@@ -21,7 +21,7 @@ pub struct BenchArgs {
     /// Write the results as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Only the cases whose name contains this (torso, chair, mean_all,
+    /// Only the cases whose name contains this (torso, chair, mean_all, spread,
     /// scaling, peers, implicit, sew, self).
     #[arg(long)]
     pub case: Option<String>,
@@ -81,7 +81,9 @@ pub struct BenchRow {
     pub simulated_time_s: f64,
     #[serde(default)]
     pub settled: bool,
-    /// Seams still open at the end (assembly rows).
+    /// Seams, and those still open at the end (assembly rows).
+    #[serde(default)]
+    pub seams: usize,
     #[serde(default)]
     pub open_seams: usize,
     /// Cloth-against-cloth stage [s] (0 when off), and its ratio to the
@@ -157,14 +159,22 @@ fn cases() -> Vec<Case> {
         },
         Case {
             name: "sew_shirt_implicit".into(),
-            make: Box::new(|_| Ok(muslin_formats::sew::benchmark_shirt(false)?)),
+            make: Box::new(|_| Ok(muslin_formats::sew::benchmark_shirt(false, 0.01)?)),
             grids: vec![GridSpec::Auto],
         },
         Case {
             name: "sew_shirt_leapfrog".into(),
-            make: Box::new(|_| Ok(muslin_formats::sew::benchmark_shirt(true)?)),
+            make: Box::new(|_| Ok(muslin_formats::sew::benchmark_shirt(true, 0.01)?)),
             grids: vec![GridSpec::Auto],
         },
+    ]
+    .into_iter()
+    .chain(SPREAD_SPACINGS.iter().map(|&spacing| Case {
+        name: format!("spread_shirt_{spacing:.4}"),
+        make: Box::new(move |_| Ok(muslin_formats::sew::benchmark_shirt(false, spacing)?)),
+        grids: vec![GridSpec::Auto],
+    }))
+    .chain([
         Case {
             name: "self_torso".into(),
             make: Box::new(|g| Ok(scenes::with_self_collision(scenes::torso(g)))),
@@ -180,8 +190,15 @@ fn cases() -> Vec<Case> {
             make: Box::new(|_| Ok(scenes::scaling(100_000, 1_000_000))),
             grids: vec![GridSpec::Auto],
         },
-    ]
+    ])
+    .collect()
 }
+
+/// Particle spacings [m] of the `spread_shirt_*` rows: the shirt sewn with
+/// self-collision at 2 cm ± 5 %. Whether a seam closes depends on the
+/// trajectory's details (docs/benchmarks.md): one spacing says little, the
+/// share of seams closed over these says how robust the sewing is.
+const SPREAD_SPACINGS: [f64; 5] = [0.019, 0.0195, 0.02, 0.0205, 0.021];
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -293,6 +310,7 @@ fn run_row(case: &Case, grid: GridSpec, args: &BenchArgs) -> Result<BenchRow, Cl
         cg_iterations_mean: r.linear_solve.as_ref().map(|l| l.mean_iterations),
         simulated_time_s: r.simulated_time_s,
         settled: r.settled,
+        seams: r.seams.len(),
         open_seams: r.seams.iter().filter(|s| !s.closed).count(),
         self_collision_s,
         self_to_object_collision: r
@@ -385,7 +403,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                     row.dt_s
                 );
             }
-            if row.case.starts_with("sew") {
+            if row.case.starts_with("sew") || row.case.starts_with("spread") {
                 println!(
                     "  {} at {:.2} s simulated (dt {:.2e} s), {} seams open",
                     if row.settled {
@@ -412,6 +430,23 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             }
             rows.push(row);
         }
+    }
+    let spread: Vec<&BenchRow> = rows
+        .iter()
+        .filter(|r| r.case.starts_with("spread"))
+        .collect();
+    if !spread.is_empty() {
+        let seams: usize = spread.iter().map(|r| r.seams).sum();
+        let open: usize = spread.iter().map(|r| r.open_seams).sum();
+        println!(
+            "spread: {} of {seams} seams closed over {} spacings; {} of {} runs with every seam closed, {} settled; {} intersecting triangle pairs in all",
+            seams - open,
+            spread.len(),
+            spread.iter().filter(|r| r.open_seams == 0).count(),
+            spread.len(),
+            spread.iter().filter(|r| r.settled).count(),
+            spread.iter().map(|r| r.self_intersections).sum::<usize>()
+        );
     }
     let best_fixed = |case: &str| {
         rows.iter()

@@ -165,13 +165,17 @@ pub fn sew_scene(
 }
 
 /// The assembly benchmark (issues "assembly" and "implicit solver"): the
-/// GarmentCode shirt on `bodies/mean_all.obj` at 1 cm with [`sewing_fabric`],
-/// to settled; with `leapfrog`, the same with leapfrog at its stable step.
-pub fn benchmark_shirt(leapfrog: bool) -> Result<BuiltScene, FormatError> {
+/// GarmentCode shirt on `bodies/mean_all.obj` at `spacing` [m] (1 cm for
+/// the issues' row) with [`sewing_fabric`], to settled; with `leapfrog`,
+/// the same with leapfrog at its stable step.
+pub fn benchmark_shirt(leapfrog: bool, spacing: f64) -> Result<BuiltScene, FormatError> {
     let path = crate::scenes::asset_path("patterns/garmentcode/shirt_mean_specification.json")?;
     let pattern = crate::read_pattern(&path)?;
     let (body, report) = crate::scenes::load("bodies/mean_all.obj", crate::LengthUnit::Metre)?;
-    let options = SewOptions::default();
+    let options = SewOptions {
+        spacing,
+        ..SewOptions::default()
+    };
     let mut scene = sew_scene(&pattern, &path, "mean_all", body, Some(report), &options)?;
     scene.name = "sew_shirt".into();
     if leapfrog {
