@@ -169,10 +169,16 @@ fn cases() -> Vec<Case> {
         },
     ]
     .into_iter()
-    .chain(SPREAD_SPACINGS.iter().map(|&spacing| Case {
-        name: format!("spread_shirt_{spacing:.4}"),
-        make: Box::new(move |_| Ok(muslin_formats::sew::benchmark_shirt(false, spacing)?)),
-        grids: vec![GridSpec::Auto],
+    .chain(SPREAD_GROUPS.iter().flat_map(|&(group, garment, bands)| {
+        SPREAD_SPACINGS.iter().map(move |&spacing| Case {
+            name: format!("{group}_{spacing:.4}"),
+            make: Box::new(move |_| {
+                Ok(muslin_formats::sew::benchmark_garment(
+                    garment, false, spacing, bands,
+                )?)
+            }),
+            grids: vec![GridSpec::Auto],
+        })
     }))
     .chain([
         Case {
@@ -194,11 +200,20 @@ fn cases() -> Vec<Case> {
     .collect()
 }
 
-/// Particle spacings [m] of the `spread_shirt_*` rows: the shirt sewn with
+/// Particle spacings [m] of the `spread_*` rows: a garment sewn with
 /// self-collision at 2 cm ± 5 %. Whether a seam closes depends on the
 /// trajectory's details (docs/benchmarks.md): one spacing says little, the
 /// share of seams closed over these says how robust the sewing is.
 const SPREAD_SPACINGS: [f64; 5] = [0.019, 0.0195, 0.02, 0.0205, 0.021];
+
+/// The spread's groups of rows: (row prefix, GarmentCode garment, seam
+/// bands on).
+const SPREAD_GROUPS: [(&str, &str, bool); 4] = [
+    ("spread_shirt", "shirt", false),
+    ("spread_hoody", "hoody", false),
+    ("spread_bands_shirt", "shirt", true),
+    ("spread_bands_hoody", "hoody", true),
+];
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -431,21 +446,29 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             rows.push(row);
         }
     }
-    let spread: Vec<&BenchRow> = rows
-        .iter()
-        .filter(|r| r.case.starts_with("spread"))
-        .collect();
-    if !spread.is_empty() {
+    for (group, _, _) in SPREAD_GROUPS {
+        let spread: Vec<&BenchRow> = rows
+            .iter()
+            .filter(|r| {
+                r.case
+                    .strip_prefix(group)
+                    .is_some_and(|s| s.starts_with("_0"))
+            })
+            .collect();
+        if spread.is_empty() {
+            continue;
+        }
         let seams: usize = spread.iter().map(|r| r.seams).sum();
         let open: usize = spread.iter().map(|r| r.open_seams).sum();
         println!(
-            "spread: {} of {seams} seams closed over {} spacings; {} of {} runs with every seam closed, {} settled; {} intersecting triangle pairs in all",
+            "{group}: {} of {seams} seams closed over {} spacings; {} of {} runs with every seam closed, {} settled; {} intersecting triangle pairs in all ({} runs with any)",
             seams - open,
             spread.len(),
             spread.iter().filter(|r| r.open_seams == 0).count(),
             spread.len(),
             spread.iter().filter(|r| r.settled).count(),
-            spread.iter().map(|r| r.self_intersections).sum::<usize>()
+            spread.iter().map(|r| r.self_intersections).sum::<usize>(),
+            spread.iter().filter(|r| r.self_intersections > 0).count()
         );
     }
     let best_fixed = |case: &str| {

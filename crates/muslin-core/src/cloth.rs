@@ -31,6 +31,22 @@
 //!
 //! Pairs that share a particle, or a seam partner of one, are skipped:
 //! they are neighbours, or become neighbours when the seam closes.
+//!
+//! **Seam bands** ([`SelfCollision::seam_bands`], off by default). Within
+//! [`BAND_RINGS`] rings of a seam line the two sides of the seam (its two
+//! edges' pieces) are not kept apart while the seam's band is open: from the start until the seam is within the
+//! closing gap and no triangle of one side intersects one of the other
+//! ([`ClothCollision::band_tangled`], checked after each step; the band
+//! then closes for good, `State::bands_closed_at`). Two panels' edges
+//! arrive at a seam twisted — the front edge outside the back at one pair,
+//! inside it at the next — and joining them takes one through the other
+//! there: measured on the GarmentCode shirt with the sides kept apart,
+//! 72 of 90 seams closed over five spacings at 2 cm, the side seams and
+//! armholes left 4–10 mm open. A seam folded through itself as it closes
+//! is to unfold under the bending across the joined seam
+//! ([`crate::Sewing::seam_bending`], on with the bands), and the band
+//! closes once it has; measured, in most runs some fold stays through
+//! (docs/benchmarks.md, "Bending across seams; seam bands").
 //! [`untangle`] removes initial intersections between pieces of different
 //! layers; [`count_self_intersections`] is the exact end-of-run count.
 
@@ -52,6 +68,12 @@ pub struct SelfCollision {
     pub friction: f64,
     /// Jacobi passes of the proximity correction per step.
     pub iterations: u32,
+    /// Seam bands: the two sides of a seam pass through each other near
+    /// its line until it is closed and untangled (see the module doc).
+    /// Off by default: measured, it closes more seams and often leaves a
+    /// seam's sides through each other (docs/benchmarks.md, "Bending across
+    /// seams; seam bands").
+    pub seam_bands: bool,
 }
 
 impl Default for SelfCollision {
@@ -62,6 +84,7 @@ impl Default for SelfCollision {
             // 0.2–0.6 for fabric on fabric).
             friction: 0.3,
             iterations: 4,
+            seam_bands: false,
         }
     }
 }
@@ -113,7 +136,18 @@ pub struct ClothCollision {
     owned: Vec<u8>,
     /// Hash cell size [m]: about two mean edge lengths.
     pub cell: f64,
+    /// Per particle, the seam bands it lies in: entries `2 s + side` in
+    /// `band[band_starts[i]..band_starts[i + 1]]` (side 0: the seam's first
+    /// edge's piece, 1: the second's), within [`BAND_RINGS`] rings of the
+    /// seam line.
+    band_starts: Vec<u32>,
+    band: Vec<u32>,
+    /// Per seam, the triangles of each side of its band.
+    bands: Vec<[Vec<u32>; 2]>,
 }
+
+/// Width of a seam's band in rings of particles from the seam line.
+pub const BAND_RINGS: usize = 2;
 
 impl ClothCollision {
     pub fn new(model: &Model, settings: SelfCollision) -> ClothCollision {
@@ -180,6 +214,11 @@ impl ClothCollision {
         } else {
             model.fabric.thickness
         };
+        let (band_starts, band, bands) = if settings.seam_bands {
+            seam_bands(model, &edges)
+        } else {
+            (vec![0; n + 1], Vec::new(), Vec::new())
+        };
         ClothCollision {
             settings,
             thickness,
@@ -189,7 +228,46 @@ impl ClothCollision {
             partners,
             owned,
             cell: (CELL_EDGES * mean_edge).max(4.0 * thickness).max(1e-4),
+            band_starts,
+            band,
+            bands,
         }
+    }
+
+    fn bands_of(&self, i: u32) -> &[u32] {
+        &self.band[self.band_starts[i as usize] as usize..self.band_starts[i as usize + 1] as usize]
+    }
+
+    /// Does a particle of `x` lie on one side of an open seam's band and
+    /// one of `y` on the other (`open`: per seam, its band is open)?
+    #[inline]
+    fn across_open_band(&self, open: &[bool], x: &[u32], y: &[u32]) -> bool {
+        x.iter().any(|&i| {
+            self.bands_of(i).iter().any(|&e| {
+                open[(e >> 1) as usize] && y.iter().any(|&j| self.bands_of(j).contains(&(e ^ 1)))
+            })
+        })
+    }
+
+    /// Does a triangle of one side of seam s's band intersect one of the
+    /// other side (exact test; neighbours excluded)?
+    pub fn band_tangled(&self, model: &Model, s: usize, positions: &[DVec3]) -> bool {
+        let [first, second] = &self.bands[s];
+        let corners = |t: u32| model.triangles[t as usize].map(|i| positions[i as usize]);
+        let boxes: Vec<Aabb> = second
+            .iter()
+            .map(|&u| Aabb::from_points(corners(u)))
+            .collect();
+        first.iter().any(|&t| {
+            let (a, pa) = (model.triangles[t as usize], corners(t));
+            let ba = Aabb::from_points(pa);
+            second.iter().zip(&boxes).any(|(&u, bu)| {
+                let b = model.triangles[u as usize];
+                ba.overlaps(bu)
+                    && !a.iter().any(|&i| b.iter().any(|&j| self.related(i, j)))
+                    && triangles_intersect(pa, corners(u))
+            })
+        })
     }
 
     fn partners_of(&self, i: u32) -> &[u32] {
@@ -202,6 +280,69 @@ impl ClothCollision {
     fn related(&self, a: u32, b: u32) -> bool {
         a == b || self.partners_of(a).contains(&b)
     }
+}
+
+/// The seam bands ([`ClothCollision`]): per particle its `2 s + side`
+/// entries (a particle within reach of both sides of one seam, near a
+/// dart's tip, is in neither), and per seam each side's triangles (all
+/// three corners in the side).
+#[allow(clippy::type_complexity)]
+fn seam_bands(model: &Model, edges: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>, Vec<[Vec<u32>; 2]>) {
+    let n = model.particle_count();
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &[a, b] in edges {
+        ring[a as usize].push(b);
+        ring[b as usize].push(a);
+    }
+    let seams = &model.seams;
+    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut bands = Vec::with_capacity(seams.len());
+    let mut mark = vec![0u8; n];
+    for s in 0..seams.len() {
+        let pairs = &seams.pairs[seams.starts[s] as usize..seams.starts[s + 1] as usize];
+        // Breadth first from each side's line, BAND_RINGS rings.
+        let mut members: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+        for (side, set) in members.iter_mut().enumerate() {
+            let mut front: Vec<u32> = pairs.iter().map(|p| p[side]).collect();
+            for _ in 0..=BAND_RINGS {
+                let mut next = Vec::new();
+                for &i in &front {
+                    if mark[i as usize] & (1 << side) == 0 {
+                        mark[i as usize] |= 1 << side;
+                        set.push(i);
+                        next.extend(ring[i as usize].iter().copied());
+                    }
+                }
+                front = next;
+            }
+        }
+        for (side, set) in members.iter().enumerate() {
+            for &i in set {
+                if mark[i as usize] == 1 << side {
+                    lists[i as usize].push(2 * s as u32 + side as u32);
+                }
+            }
+        }
+        bands.push([1u8, 2u8].map(|bit| {
+            (0..model.triangles.len() as u32)
+                .filter(|&t| {
+                    model.triangles[t as usize]
+                        .iter()
+                        .all(|&i| mark[i as usize] == bit)
+                })
+                .collect()
+        }));
+        for &i in members.iter().flatten() {
+            mark[i as usize] = 0;
+        }
+    }
+    let mut starts = vec![0u32];
+    let mut band = Vec::new();
+    for l in lists {
+        band.extend(l);
+        starts.push(band.len() as u32);
+    }
+    (starts, band, bands)
 }
 
 /// What the stage did in one step.
@@ -380,6 +521,9 @@ pub struct ClothScratch {
     held: Vec<bool>,
     /// Inverse masses in the stage [1/kg].
     weights: Vec<f64>,
+    /// Per seam, whether its band is open: the two sides of an open band
+    /// pass through each other (set by the solver each step; empty: none).
+    pub open_bands: Vec<bool>,
 }
 
 impl ClothScratch {
@@ -802,6 +946,8 @@ fn find_pairs(
         .collect_into_vec(&mut scratch.triangle_boxes);
     scratch.hash.build(&scratch.triangle_boxes, cloth.cell);
     let (hash, boxes) = (&scratch.hash, &scratch.triangle_boxes);
+    let open = &scratch.open_bands;
+    let banded = open.iter().any(|&o| o);
     let fixed = |ids: [u32; 4]| ids.iter().all(|&i| model.inverse_mass[i as usize] == 0.0);
     let swept = |ids: &[u32]| {
         let mut b = Aabb::EMPTY;
@@ -816,6 +962,7 @@ fn find_pairs(
         if !swept(&[p]).inflated(h).overlaps(&boxes[t as usize])
             || tri.iter().any(|&q| cloth.related(p, q))
             || fixed([p, tri[0], tri[1], tri[2]])
+            || (banded && cloth.across_open_band(open, &[p], &tri))
         {
             return;
         }
@@ -840,6 +987,7 @@ fn find_pairs(
                 .iter()
                 .any(|&i| cloth.related(i, b0) || cloth.related(i, b1))
             || fixed([a0, a1, b0, b1])
+            || (banded && cloth.across_open_band(open, &[a0, a1], &[b0, b1]))
         {
             return;
         }

@@ -204,7 +204,7 @@ pub fn compute_forces(
         .par_iter_mut()
         .enumerate()
         .with_min_len(job_len(bending.len()))
-        .for_each(|(k, d)| *d = bending.curvature_vector(k, positions));
+        .for_each(|(k, d)| *d = bending.acting_curvature(k, positions, seams_closed_at));
     let Surroundings {
         gravity,
         damping,

@@ -133,6 +133,8 @@ pub struct ImplicitScratch {
     /// Product workspace: per corner, per bending stencil.
     corners: Vec<DVec3>,
     curvature: Vec<DVec3>,
+    /// The seams' joining times of the step (seam stencils act once joined).
+    joined: Vec<Option<f64>>,
 }
 
 /// A triangle's `area × (h D + h² K)` over its deformation-gradient columns
@@ -242,6 +244,7 @@ pub(crate) fn integrate(
     s.filter.resize(n, Filter::Free);
     s.corners.resize(3 * nm, DVec3::ZERO);
     s.curvature.resize(model.bending.len(), DVec3::ZERO);
+    s.joined.clone_from(&state.seams_closed_at);
 
     // Element blocks, their corner diagonals and −h² K v₀.
     let (k_u, k_v, k_s, damp) = (f.stretch_warp, f.stretch_weft, f.shear, f.stretch_damping);
@@ -307,7 +310,7 @@ pub(crate) fn integrate(
         .par_iter_mut()
         .enumerate()
         .with_min_len(job_len(bending.len()))
-        .for_each(|(k, d)| *d = bending.curvature_vector(k, v0));
+        .for_each(|(k, d)| *d = bending.acting_curvature(k, v0, &state.seams_closed_at));
 
     // Per particle: right-hand side, preconditioner, constraint.
     let g = &model.gather;
@@ -320,6 +323,7 @@ pub(crate) fn integrate(
             &s.curvature,
             &s.seam_stiffness,
         );
+        let joined = &s.joined;
         s.b.par_iter_mut()
             .zip(s.preconditioner.par_iter_mut())
             .zip(s.filter.par_iter_mut())
@@ -338,7 +342,9 @@ pub(crate) fn integrate(
                 }
                 let mut bend = 0.0;
                 for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
-                    bend += w * w;
+                    if bending.acts(k as usize, joined) {
+                        bend += w * w;
+                    }
                     rhs -= curvature[k as usize] * (w * h2);
                 }
                 for &(q, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize]
@@ -557,12 +563,12 @@ fn multiply(
             out[1] = o1;
             out[2] = o2;
         });
-    let bending = &model.bending;
+    let (bending, joined) = (&model.bending, &s.joined);
     s.curvature
         .par_iter_mut()
         .enumerate()
         .with_min_len(job_len(bending.len()))
-        .for_each(|(k, d)| *d = bending.curvature_vector(k, p));
+        .for_each(|(k, d)| *d = bending.acting_curvature(k, p, joined));
     let g = &model.gather;
     let (corners, curvature, seam_k) = (&s.corners, &s.curvature, &s.seam_stiffness);
     let pairs = &model.seams.pairs;

@@ -58,6 +58,10 @@ impl Membrane {
 /// exact Jacobian. Stored as stencils of (particle, weight) with the weights
 /// already scaled by `√(B A_v)`.
 ///
+/// With [`Sewing::seam_bending`], a joined seam carries stencils of its own
+/// across the seam line (`add_seam_bending`), stored after the pieces' and
+/// acting only once the seam is joined ([`Bending::acts`]).
+///
 /// This replaced the squared cotangent Laplacian `½ B |L x|² / A_v`
 /// (squared mean curvature, interior particles only): it charges nothing
 /// for a saddle, so a cantilever strip curled across its free edges and
@@ -71,6 +75,11 @@ pub struct Bending {
     pub weights: Vec<f64>,
     /// The stencil of each entry (for the force gather).
     pub stencil_of: Vec<u32>,
+    /// Stencils `seam_first..` span a seam ([`add_seam_bending`]): stencil
+    /// k belongs to seam `seam_of[k - seam_first]` and acts only once that
+    /// seam is joined.
+    pub seam_first: usize,
+    pub seam_of: Vec<u32>,
 }
 
 impl Bending {
@@ -92,9 +101,30 @@ impl Bending {
             .fold(DVec3::ZERO, |acc, (&v, &w)| acc + positions[v as usize] * w)
     }
 
-    /// Bending energy of a configuration [J].
-    pub fn energy(&self, positions: &[DVec3]) -> f64 {
+    /// Does stencil `k` act, given the seams' joining times (a seam's
+    /// stencils act once it is joined)?
+    #[inline]
+    pub fn acts(&self, k: usize, joined: &[Option<f64>]) -> bool {
+        self.seam_of
+            .get(k.wrapping_sub(self.seam_first))
+            .is_none_or(|&s| joined.get(s as usize).is_some_and(Option::is_some))
+    }
+
+    /// [`Bending::curvature_vector`] of a stencil that acts, zero otherwise.
+    #[inline]
+    pub fn acting_curvature(&self, k: usize, positions: &[DVec3], joined: &[Option<f64>]) -> DVec3 {
+        if self.acts(k, joined) {
+            self.curvature_vector(k, positions)
+        } else {
+            DVec3::ZERO
+        }
+    }
+
+    /// Bending energy of a configuration [J], with the seams' joining
+    /// times (an empty slice: no seam joined).
+    pub fn energy(&self, positions: &[DVec3], joined: &[Option<f64>]) -> f64 {
         (0..self.len())
+            .filter(|&k| self.acts(k, joined))
             .map(|k| 0.5 * self.curvature_vector(k, positions).length_squared())
             .sum()
     }
@@ -198,13 +228,13 @@ impl Model {
 
     /// Potential energy [J]: elastic (stretch, shear, bending) plus
     /// gravitational, relative to y = 0.
-    pub fn potential_energy(&self, positions: &[DVec3]) -> f64 {
+    pub fn potential_energy(&self, positions: &[DVec3], joined: &[Option<f64>]) -> f64 {
         let gravity: f64 = positions
             .iter()
             .zip(&self.mass)
             .map(|(p, m)| -m * self.gravity.dot(*p))
             .sum();
-        gravity + self.membrane_energy(positions) + self.bending.energy(positions)
+        gravity + self.membrane_energy(positions) + self.bending.energy(positions, joined)
     }
 
     /// Is `p` inside one of the closed objects?
@@ -396,6 +426,7 @@ impl ModelBuilder {
             });
         }
         add_seams(&mut model, &self.seams, &outline_counts, &self.sewing)?;
+        add_seam_bending(&mut model);
         if self.sewing.hold && !self.held.is_empty() {
             model.hold = vec![0.0; model.rest.len()];
             let k = seam_stiffness(f, &self.sewing);
@@ -693,6 +724,131 @@ fn add_bending_and_edges(model: &mut Model, triangles: &[[u32; 3]], rest: &[DVec
                 }
             }
             out.starts.push(out.vertices.len() as u32);
+        }
+    }
+}
+
+/// Bending across the seams. A joined seam makes its two pieces one sheet,
+/// and the sheet bends at the seam line as it does beside it: without this
+/// a seam is a free hinge (each piece's stencils are one-sided fits there,
+/// and a fold along the line leaves both sides flat), so two panels folded
+/// through each other at a seam stay folded. Per seam pair (a, b): the
+/// [`second_derivative_stencils`] of a over a's ring in its piece and b's
+/// ring in its piece, b's unfolded into a's rest plane across the seam line
+/// (b onto a, b's seam tangent along a's, scaled by the ratio of the two
+/// edge lengths as the ease gathers it, b's piece on the far side of the
+/// line from a's), weighted by both particles' areas. The flat
+/// continuation of one piece into the other costs nothing. These stencils
+/// act only once their seam is joined ([`Bending::acts`]): the pairs of an
+/// open seam are far apart.
+fn add_seam_bending(model: &mut Model) {
+    let Model {
+        fabric,
+        rest,
+        edges,
+        particle_area,
+        bending: out,
+        seams,
+        ..
+    } = model;
+    if !seams.sewing.seam_bending || fabric.bending <= 0.0 || seams.pairs.is_empty() {
+        return;
+    }
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); rest.len()];
+    for &([a, b], _) in edges.iter() {
+        ring[a as usize].push(b);
+        ring[b as usize].push(a);
+    }
+    // Seam tangent and inward normal of outline particle c in its rest plane.
+    let frame = |c: u32, before: u32, after: u32| -> Option<(DVec2, DVec2)> {
+        let t = (rest[after as usize] - rest[before as usize]).normalize_or_zero();
+        let inward: DVec2 = ring[c as usize]
+            .iter()
+            .map(|&j| rest[j as usize] - rest[c as usize])
+            .sum();
+        let normal = t.perp();
+        (t != DVec2::ZERO).then_some((
+            t,
+            if normal.dot(inward) < 0.0 {
+                -normal
+            } else {
+                normal
+            },
+        ))
+    };
+    let grow = |points: &mut Vec<u32>| {
+        let inner = points.clone();
+        for &j in &inner {
+            points.extend(ring[j as usize].iter().copied());
+        }
+        points.sort_unstable();
+        points.dedup();
+    };
+    if out.starts.is_empty() {
+        out.starts.push(0);
+    }
+    out.seam_first = out.len();
+    for s in 0..seams.len() {
+        let (first, last) = (seams.starts[s] as usize, seams.starts[s + 1] as usize);
+        if last - first < 2 {
+            continue;
+        }
+        let [la, lb] = seams.lengths[s];
+        let ease = if la > 0.0 && lb > 0.0 { la / lb } else { 1.0 };
+        for p in first..last {
+            let [a, b] = seams.pairs[p];
+            let [pa, pb] = seams.pairs[p.saturating_sub(1).max(first)];
+            let [na, nb] = seams.pairs[(p + 1).min(last - 1)];
+            let (Some((ta, ia)), Some((tb, ib))) = (frame(a, pa, na), frame(b, pb, nb)) else {
+                continue;
+            };
+            let unfold = |q: u32| {
+                let d = rest[q as usize] - rest[b as usize];
+                rest[a as usize] + ta * (ease * d.dot(tb)) - ia * d.dot(ib)
+            };
+            let (mut side_a, mut side_b) = (vec![a], vec![b]);
+            for _ in 1..=2 {
+                grow(&mut side_a);
+                grow(&mut side_b);
+                // A seam within one piece (a dart): a point near both
+                // particles belongs to a's side.
+                side_b.retain(|q| !side_a.contains(q));
+                if !side_b.contains(&b) {
+                    break; // a and b are neighbours: no unfolding
+                }
+                let ids: Vec<u32> = side_a.iter().chain(&side_b).copied().collect();
+                let chart: Vec<DVec2> = side_a
+                    .iter()
+                    .map(|&q| rest[q as usize])
+                    .chain(side_b.iter().map(|&q| unfold(q)))
+                    .collect();
+                let local: Vec<u32> = (0..ids.len() as u32).collect();
+                let centre = side_a
+                    .iter()
+                    .position(|&q| q == a)
+                    .expect("a is on its side");
+                let Some(([uu, uv, vv], gain)) = quadratic_fit(centre, &local, &chart) else {
+                    continue;
+                };
+                if ids.len() < 7 || gain > MAX_STENCIL_GAIN {
+                    continue;
+                }
+                let area = particle_area[a as usize] + particle_area[b as usize];
+                let scale = (fabric.bending * area).sqrt();
+                for (coefficients, factor) in [(uu, scale), (vv, scale), (uv, scale * SQRT_2)] {
+                    let k = out.len() as u32;
+                    for (&j, &c) in ids.iter().zip(&coefficients) {
+                        if c != 0.0 {
+                            out.vertices.push(j);
+                            out.weights.push(c * factor);
+                            out.stencil_of.push(k);
+                        }
+                    }
+                    out.starts.push(out.vertices.len() as u32);
+                    out.seam_of.push(s as u32);
+                }
+                break;
+            }
         }
     }
 }

@@ -120,6 +120,13 @@ pub struct Sewing {
     /// a closed seam's pair. Off: a waist sewn to heavier pieces is pulled
     /// to them (measured: a waistband 11 cm down onto the hips).
     pub hold: bool,
+    /// A joined seam bends as the cloth beside it: stencils across its line
+    /// (`model::add_seam_bending`). Off: a seam is a free hinge. Off by
+    /// default, on with seam bands ([`crate::SelfCollision::seam_bands`],
+    /// whose folds through each other it unfolds): measured alone, it left
+    /// the GarmentCode hoody unsettled in 3 of 5 runs at 2 cm against 1 of
+    /// 5 (docs/benchmarks.md, "Bending across seams; seam bands").
+    pub seam_bending: bool,
 }
 
 impl Default for Sewing {
@@ -140,6 +147,7 @@ impl Default for Sewing {
             max_sewing_time: 3.0,
             gather: true,
             hold: true,
+            seam_bending: false,
         }
     }
 }

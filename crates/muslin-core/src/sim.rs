@@ -186,6 +186,10 @@ impl Simulation {
             return Err("the checkpoint names object faces the scene does not have".into());
         }
         self.state = c.state;
+        if self.state.bands_closed_at.len() != self.model.seams.len() {
+            // A checkpoint from before the seam bands: every band closed.
+            self.state.bands_closed_at = vec![Some(self.state.time); self.model.seams.len()];
+        }
         self.dt = c.dt;
         self.stage_seconds = c.stage_seconds;
         self.wall_seconds = c.wall_seconds;
@@ -406,12 +410,30 @@ impl Simulation {
         r
     }
 
-    /// Joins the open seams whose pairs are all within the joining gap.
+    /// Joins the open seams whose pairs are all within the joining gap, and
+    /// closes the band of each seam within the closing gap whose two sides
+    /// no longer intersect.
     fn close_seams(&mut self) {
         let seams = &self.model.seams;
+        let x = &self.state.positions;
         for (s, closed_at) in self.state.seams_closed_at.iter_mut().enumerate() {
-            if closed_at.is_none() && seams.gap(s, &self.state.positions) <= seams.sewing.join_gap {
+            if closed_at.is_none() && seams.gap(s, x) <= seams.sewing.join_gap {
                 *closed_at = Some(self.state.time);
+            }
+        }
+        if let Some(cloth) = self
+            .model
+            .self_collision
+            .as_ref()
+            .filter(|c| c.settings.seam_bands)
+        {
+            for (s, band) in self.state.bands_closed_at.iter_mut().enumerate() {
+                if band.is_none()
+                    && seams.gap(s, x) <= seams.sewing.close_gap
+                    && !cloth.band_tangled(&self.model, s, x)
+                {
+                    *band = Some(self.state.time);
+                }
             }
         }
     }
@@ -430,6 +452,7 @@ impl Simulation {
                     gap_m: gap,
                     closed: gap <= seams.sewing.close_gap,
                     joined_at_s: self.state.seams_closed_at[s],
+                    band_closed_at_s: self.state.bands_closed_at.get(s).copied().flatten(),
                 }
             })
             .collect()
@@ -497,7 +520,10 @@ impl Simulation {
         let kinetic = deterministic_sum(self.model.particle_count(), |i| {
             0.5 * self.model.mass[i] * self.state.velocities[i].length_squared()
         });
-        kinetic + self.model.potential_energy(&self.state.positions)
+        kinetic
+            + self
+                .model
+                .potential_energy(&self.state.positions, &self.state.seams_closed_at)
     }
 
     /// Particles inside a closed object, or behind the face they last touched
@@ -722,6 +748,11 @@ pub struct SeamReport {
     pub closed: bool,
     /// When the seam first closed and was joined [s], if it did.
     pub joined_at_s: Option<f64>,
+    /// With seam bands ([`crate::SelfCollision::seam_bands`]): when its
+    /// band closed [s] — the gap within the closing gap and the two sides
+    /// of the seam no longer through each other; None while they may still
+    /// pass, and without seam bands.
+    pub band_closed_at_s: Option<f64>,
 }
 
 /// The implicit solver's linear solves over a run (report.json `linear_solve`).

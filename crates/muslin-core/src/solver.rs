@@ -189,6 +189,13 @@ pub fn step(
         let t = Instant::now();
         let thickness = model.fabric.thickness;
         let (x0, contacts) = (&state.positions_prev, &state.contacts);
+        scratch.cloth.open_bands.clear();
+        if cloth.settings.seam_bands {
+            scratch
+                .cloth
+                .open_bands
+                .extend(state.bands_closed_at.iter().map(Option::is_none));
+        }
         let mut r = cloth::push(
             model,
             x0,

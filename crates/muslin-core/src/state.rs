@@ -29,6 +29,11 @@ pub struct State {
     /// Per seam, the simulated time it closed at [s], if it has.
     #[serde(default)]
     pub seams_closed_at: Vec<Option<f64>>,
+    /// Per seam, the simulated time its band closed at [s] ([`crate::cloth`]:
+    /// until then the two sides of an open seam pass through each other);
+    /// empty in a checkpoint from before the bands: every band closed.
+    #[serde(default)]
+    pub bands_closed_at: Vec<Option<f64>>,
     /// Simulated time [s].
     pub time: f64,
     /// Steps taken.
@@ -45,6 +50,7 @@ impl Clone for State {
             last_contacts: self.last_contacts.clone(),
             contact_forces: self.contact_forces.clone(),
             seams_closed_at: self.seams_closed_at.clone(),
+            bands_closed_at: self.bands_closed_at.clone(),
             time: self.time,
             step: self.step,
         }
@@ -60,6 +66,7 @@ impl Clone for State {
         self.last_contacts.clone_from(&source.last_contacts);
         self.contact_forces.clone_from(&source.contact_forces);
         self.seams_closed_at.clone_from(&source.seams_closed_at);
+        self.bands_closed_at.clone_from(&source.bands_closed_at);
         self.time = source.time;
         self.step = source.step;
     }
@@ -76,6 +83,7 @@ impl State {
             last_contacts: vec![None; n],
             contact_forces: vec![0.0; n],
             seams_closed_at: vec![None; model.seams.len()],
+            bands_closed_at: vec![None; model.seams.len()],
             time: 0.0,
             step: 0,
         }

@@ -11,7 +11,7 @@ fn sheet(size: f64, spacing: f64, fabric: Fabric) -> muslin_core::Model {
 }
 
 fn bending_energy(model: &muslin_core::Model, positions: &[DVec3]) -> f64 {
-    model.bending.energy(positions)
+    model.bending.energy(positions, &[])
 }
 
 #[test]
@@ -250,4 +250,77 @@ fn particle_masses_add_up_to_the_fabric_mass() {
     let model = sheet(0.6, 0.013, Fabric::default());
     let expected = Fabric::default().density * 0.36;
     assert!((model.total_mass() - expected).abs() < 1e-12);
+}
+
+/// With seam bending, a joined seam bends as the sheet does: two 0.2 × 0.4 m panels sewn
+/// along their long edges and folded 30° at the seam cost what one
+/// 0.4 × 0.4 m sheet folded 30° along its middle costs (measured: 3.5 %
+/// more at 2 cm spacing), and nothing while
+/// the seam is still open (its bending stencils act once it is joined).
+/// Without the stencils across the seam the fold is free: each panel stays
+/// flat, so its own stencils read no curvature, and a seam folded through
+/// itself as it closed stayed folded.
+#[test]
+fn a_fold_at_a_joined_seam_costs_what_the_fold_costs_in_one_piece() {
+    use muslin_core::assembly::{assemble_with, SeamChain};
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern};
+    let fabric = Fabric {
+        bending: 1e-5,
+        ..Fabric::default()
+    };
+    let angle = 30f64.to_radians();
+    // Folds the half x > 0.2 m about the line x = 0.2 m, z = 0.
+    let fold = |p: DVec3| {
+        if p.x <= 0.2 + 1e-9 {
+            p
+        } else {
+            let d = p.x - 0.2;
+            DVec3::new(0.2 + d * angle.cos(), p.y, d * angle.sin())
+        }
+    };
+    let spacing = 0.02;
+    let whole = sheet(0.4, spacing, fabric.clone());
+    let folded: Vec<DVec3> = whole.rest.iter().map(|p| fold(p.extend(0.0))).collect();
+    let one_piece = bending_energy(&whole, &folded);
+
+    let pattern = Pattern {
+        panels: vec![
+            Panel::rectangle("left", 0.2, 0.4),
+            Panel::rectangle("right", 0.2, 0.4),
+        ],
+        ..Pattern::default()
+    };
+    // The left panel's right edge (1) to the right panel's left edge (3).
+    let chain = SeamChain {
+        name: "middle".into(),
+        a: vec![EdgeRef { panel: 0, edge: 1 }],
+        b: vec![EdgeRef { panel: 1, edge: 3 }],
+        right_wrong: false,
+    };
+    let mut a = assemble_with(&pattern, &[chain], spacing).unwrap();
+    a.pieces[0].placement = Placement::default();
+    a.pieces[1].placement = Placement {
+        position: DVec3::new(0.2, 0.0, 0.0),
+        ..Placement::default()
+    };
+    let mut builder = ModelBuilder::new(fabric);
+    builder.pieces = a.pieces;
+    builder.seams = a.seams;
+    builder.sewing.seam_bending = true;
+    let sewn = builder.build().unwrap();
+    let flat = &sewn.initial_positions;
+    let folded: Vec<DVec3> = flat.iter().map(|&p| fold(p)).collect();
+    assert!(sewn.seams.gap(0, flat) < 1e-9, "the seam lies closed");
+    let joined = sewn.bending.energy(&folded, &[Some(0.0)]);
+    let open = sewn.bending.energy(&folded, &[None]);
+    println!("fold of 30°: one piece {one_piece:.3e} J, sewn {joined:.3e} J, open {open:.3e} J");
+    assert!(
+        sewn.bending.energy(flat, &[Some(0.0)]) < 1e-20,
+        "flat costs nothing"
+    );
+    assert!(open < 1e-3 * one_piece, "the open seam's panels stay flat");
+    assert!(
+        (joined / one_piece - 1.0).abs() < 0.1,
+        "sewn {joined:.3e} J against one piece {one_piece:.3e} J"
+    );
 }

@@ -293,3 +293,79 @@ fn layer_order_untangles_interpenetrating_pieces_at_the_start() {
         }
     }
 }
+
+/// Seam bands: the two pieces of a seam that is still open pass through
+/// each other within two rings of its line, and are kept apart without the
+/// bands. A panel whose seam edge lies 1 cm over the other panel, 6 cm in
+/// from that one's seam edge (both bands, 4 cm wide, overlap), moves down
+/// through it at 0.3 m/s, weightless and with the seam's pull switched
+/// off: with the bands its overlapping edge ends below the other panel,
+/// without them above.
+#[test]
+fn the_two_sides_of_an_open_seam_band_pass_through_each_other() {
+    use muslin_core::assembly::{assemble_with, SeamChain};
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern};
+    let run = |seam_bands: bool| {
+        let pattern = Pattern {
+            panels: vec![
+                Panel::rectangle("low", 0.2, 0.2),
+                Panel::rectangle("high", 0.2, 0.2),
+            ],
+            ..Pattern::default()
+        };
+        // The low panel's right edge (1) to the high one's left edge (3).
+        let chain = SeamChain {
+            name: "seam".into(),
+            a: vec![EdgeRef { panel: 0, edge: 1 }],
+            b: vec![EdgeRef { panel: 1, edge: 3 }],
+            right_wrong: false,
+        };
+        let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
+        a.pieces[0].placement = Placement::horizontal(DVec3::ZERO);
+        a.pieces[1].placement = Placement::horizontal(DVec3::new(0.14, 0.01, 0.0));
+        let mut builder = ModelBuilder::new(cotton());
+        builder.pieces = a.pieces;
+        builder.seams = a.seams;
+        builder.gravity = Some(DVec3::ZERO);
+        builder.sewing.pull_strain = 1e-9;
+        builder.sewing.stiffness_factor = 1e-9;
+        builder.self_collision = Some(SelfCollision {
+            seam_bands,
+            ..SelfCollision::default()
+        });
+        let model = builder.build().unwrap();
+        let high = model.pieces[1].particles.clone();
+        let mut sim = Simulation::new(model, 1.0 / 100.0);
+        sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+        for v in &mut sim.state.velocities[high.clone()] {
+            *v = DVec3::new(0.0, -0.3, 0.0);
+        }
+        // Over the low panel, off its border (where one may slip past) and
+        // off the seam line (whose particles skip their partners' triangles
+        // with bands or without).
+        let over: Vec<usize> = high
+            .filter(|&i| {
+                let p = sim.state.positions[i];
+                p.x > 0.15 && p.x < 0.19 && p.z < -0.01 && p.z > -0.19
+            })
+            .collect();
+        assert!(
+            over.len() >= 15,
+            "{} particles over the low panel",
+            over.len()
+        );
+        sim.run(10, |_| {});
+        assert!(sim.blow_up.is_none());
+        let below = over
+            .iter()
+            .filter(|&&i| sim.state.positions[i].y < 0.0)
+            .count();
+        (below, over.len(), sim.report().seams[0].band_closed_at_s)
+    };
+    let (below, over, band) = run(true);
+    assert_eq!(below, over, "with bands: {below} of {over} passed");
+    assert_eq!(band, None, "the seam is open: its band too");
+    let (below, _, band) = run(false);
+    assert_eq!(below, 0, "without bands: {below} of {over} passed");
+    assert_eq!(band, None, "no band without seam bands");
+}

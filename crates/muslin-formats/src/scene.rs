@@ -145,6 +145,9 @@ struct SelfCollisionSpec {
     thickness: f64,
     friction: Option<f64>,
     iterations: Option<u32>,
+    /// [`SelfCollision::seam_bands`].
+    #[serde(default)]
+    seam_bands: bool,
 }
 
 fn yes() -> bool {
@@ -515,11 +518,15 @@ impl SceneFile {
                     thickness: spec.thickness,
                     friction: spec.friction.unwrap_or(defaults.friction),
                     iterations: spec.iterations.unwrap_or(defaults.iterations),
+                    seam_bands: spec.seam_bands,
                 };
                 settings
                     .validate()
                     .map_err(|message| ctx.at(&span, message))?;
                 builder.self_collision = Some(settings);
+                // Seam bands come with the bending across seams that
+                // unfolds them (`Sewing::seam_bending`).
+                builder.sewing.seam_bending = settings.seam_bands;
             }
         }
         if let Some(g) = sim.gravity {

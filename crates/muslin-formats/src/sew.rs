@@ -147,6 +147,8 @@ pub fn sew_scene(
     let mut builder = ModelBuilder::new(options.fabric.clone()).object(body_name, body);
     add_assembly(&mut builder, assembly);
     builder.self_collision = options.self_collision;
+    // Seam bands come with the bending across seams that unfolds them.
+    builder.sewing.seam_bending = options.self_collision.is_some_and(|c| c.seam_bands);
     Ok(BuiltScene {
         name: pattern.name.clone(),
         builder,
@@ -169,15 +171,32 @@ pub fn sew_scene(
 /// the issues' row) with [`sewing_fabric`], to settled; with `leapfrog`,
 /// the same with leapfrog at its stable step.
 pub fn benchmark_shirt(leapfrog: bool, spacing: f64) -> Result<BuiltScene, FormatError> {
-    let path = crate::scenes::asset_path("patterns/garmentcode/shirt_mean_specification.json")?;
+    benchmark_garment("shirt", leapfrog, spacing, false)
+}
+
+/// [`benchmark_shirt`] for the GarmentCode `garment` (`shirt`, `hoody`),
+/// with seam bands on or off ([`muslin_core::SelfCollision::seam_bands`]).
+pub fn benchmark_garment(
+    garment: &str,
+    leapfrog: bool,
+    spacing: f64,
+    seam_bands: bool,
+) -> Result<BuiltScene, FormatError> {
+    let path = crate::scenes::asset_path(&format!(
+        "patterns/garmentcode/{garment}_mean_specification.json"
+    ))?;
     let pattern = crate::read_pattern(&path)?;
     let (body, report) = crate::scenes::load("bodies/mean_all.obj", crate::LengthUnit::Metre)?;
     let options = SewOptions {
         spacing,
+        self_collision: Some(muslin_core::SelfCollision {
+            seam_bands,
+            ..Default::default()
+        }),
         ..SewOptions::default()
     };
     let mut scene = sew_scene(&pattern, &path, "mean_all", body, Some(report), &options)?;
-    scene.name = "sew_shirt".into();
+    scene.name = format!("sew_{garment}");
     if leapfrog {
         // Leapfrog's stable step for these pieces (well under the scenes' cap).
         let dt = crate::scenes::stable_dt(&scene.builder);

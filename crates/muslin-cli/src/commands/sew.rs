@@ -9,6 +9,7 @@ use super::{
     check_blow_up, library_fabric, positive, say, simulate, summary_line, Common, SolidArgs,
 };
 use crate::error::CliError;
+use muslin_core::SelfCollision;
 use muslin_formats::sew::{sew_scene, SewOptions};
 use muslin_formats::{read_pattern, read_solid};
 use std::path::{Path, PathBuf};
@@ -42,6 +43,11 @@ pub struct SewArgs {
     /// pass through each other).
     #[arg(long)]
     pub no_self_collision: bool,
+    /// Let the two sides of a seam pass through each other near its line
+    /// until it has closed and untangled (`[self_collision] seam_bands`):
+    /// closes more seams, may leave a seam's sides through each other.
+    #[arg(long, conflicts_with = "no_self_collision")]
+    pub seam_bands: bool,
     /// The fabric, by its name in the library (`muslin fabrics` lists
     /// them; default: the measured interlock `wang2011/gray-interlock`).
     #[arg(long, value_name = "NAME")]
@@ -58,7 +64,10 @@ pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
         spacing: positive("--spacing", args.spacing, "m")?,
         dt: positive("--dt", args.dt, "s")?,
         max_time: positive("--max-time", args.max_time, "s")?,
-        self_collision: (!args.no_self_collision).then(Default::default),
+        self_collision: (!args.no_self_collision).then(|| SelfCollision {
+            seam_bands: args.seam_bands,
+            ..SelfCollision::default()
+        }),
         ..SewOptions::default()
     };
     let name = args
