@@ -34,10 +34,11 @@
 //!
 //! **Seam bands** ([`SelfCollision::seam_bands`], off by default). Within
 //! [`BAND_RINGS`] rings of a seam line the two sides of the seam (its two
-//! edges' pieces) are not kept apart while the seam's band is open: from the start until the seam is within the
-//! closing gap and no triangle of one side intersects one of the other
-//! ([`ClothCollision::band_tangled`], checked after each step; the band
-//! then closes for good, `State::bands_closed_at`). Two panels' edges
+//! edges' pieces) are not kept apart while the seam's band is open: from
+//! the start until the seam is within the closing gap and no triangle of
+//! one side intersects one of the other ([`ClothCollision::band_tangled`],
+//! checked after each step; the band then closes for good,
+//! `State::bands_closed_at`). Two panels' edges
 //! arrive at a seam twisted — the front edge outside the back at one pair,
 //! inside it at the next — and joining them takes one through the other
 //! there: measured on the GarmentCode shirt with the sides kept apart,
@@ -142,7 +143,7 @@ pub struct ClothCollision {
     /// seam line.
     band_starts: Vec<u32>,
     band: Vec<u32>,
-    /// Per seam, the triangles of each side of its band.
+    /// Per seam, the triangles with a corner in each side of its band.
     bands: Vec<[Vec<u32>; 2]>,
 }
 
@@ -252,7 +253,9 @@ impl ClothCollision {
     /// Does a triangle of one side of seam s's band intersect one of the
     /// other side (exact test; neighbours excluded)?
     pub fn band_tangled(&self, model: &Model, s: usize, positions: &[DVec3]) -> bool {
-        let [first, second] = &self.bands[s];
+        let Some([first, second]) = self.bands.get(s) else {
+            return false; // no bands
+        };
         let corners = |t: u32| model.triangles[t as usize].map(|i| positions[i as usize]);
         let boxes: Vec<Aabb> = second
             .iter()
@@ -284,8 +287,11 @@ impl ClothCollision {
 
 /// The seam bands ([`ClothCollision`]): per particle its `2 s + side`
 /// entries (a particle within reach of both sides of one seam, near a
-/// dart's tip, is in neither), and per seam each side's triangles (all
-/// three corners in the side).
+/// dart's tip, is in neither), and per seam each side's triangles: those
+/// with a corner in the side. A pair is exempt when a particle of each
+/// feature lies in a side ([`ClothCollision::across_open_band`]), so any
+/// intersection an exempt crossing leaves is between such triangles, and
+/// [`ClothCollision::band_tangled`] sees it before the band closes.
 #[allow(clippy::type_complexity)]
 fn seam_bands(model: &Model, edges: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>, Vec<[Vec<u32>; 2]>) {
     let n = model.particle_count();
@@ -328,7 +334,7 @@ fn seam_bands(model: &Model, edges: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>, Vec<[Ve
                 .filter(|&t| {
                     model.triangles[t as usize]
                         .iter()
-                        .all(|&i| mark[i as usize] == bit)
+                        .any(|&i| mark[i as usize] == bit)
                 })
                 .collect()
         }));

@@ -300,7 +300,8 @@ fn layer_order_untangles_interpenetrating_pieces_at_the_start() {
 /// from that one's seam edge (both bands, 4 cm wide, overlap), moves down
 /// through it at 0.3 m/s, weightless and with the seam's pull switched
 /// off: with the bands its overlapping edge ends below the other panel,
-/// without them above.
+/// without them above (and with them, the two were seen through each
+/// other on the way: [`muslin_core::cloth::ClothCollision::band_tangled`]).
 #[test]
 fn the_two_sides_of_an_open_seam_band_pass_through_each_other() {
     use muslin_core::assembly::{assemble_with, SeamChain};
@@ -354,8 +355,16 @@ fn the_two_sides_of_an_open_seam_band_pass_through_each_other() {
             "{} particles over the low panel",
             over.len()
         );
-        sim.run(10, |_| {});
+        // Halfway through, the two sides' triangles intersect: the test
+        // that keeps a band open until they no longer do sees it.
+        let mut tangled = false;
+        for _ in 0..10 {
+            sim.step();
+            let cloth = sim.model.self_collision.as_ref().unwrap();
+            tangled |= cloth.band_tangled(&sim.model, 0, &sim.state.positions);
+        }
         assert!(sim.blow_up.is_none());
+        assert_eq!(tangled, seam_bands, "seen through each other");
         let below = over
             .iter()
             .filter(|&&i| sim.state.positions[i].y < 0.0)
