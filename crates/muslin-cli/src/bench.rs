@@ -449,11 +449,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     for (group, _, _) in SPREAD_GROUPS {
         let spread: Vec<&BenchRow> = rows
             .iter()
-            .filter(|r| {
-                r.case
-                    .strip_prefix(group)
-                    .is_some_and(|s| s.starts_with("_0"))
-            })
+            .filter(|r| r.case.starts_with(&format!("{group}_")))
             .collect();
         if spread.is_empty() {
             continue;

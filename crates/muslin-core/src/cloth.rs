@@ -295,11 +295,7 @@ impl ClothCollision {
 #[allow(clippy::type_complexity)]
 fn seam_bands(model: &Model, edges: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>, Vec<[Vec<u32>; 2]>) {
     let n = model.particle_count();
-    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for &[a, b] in edges {
-        ring[a as usize].push(b);
-        ring[b as usize].push(a);
-    }
+    let ring = crate::model::neighbour_lists(n, edges.iter().copied());
     let seams = &model.seams;
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
     let mut bands = Vec::with_capacity(seams.len());

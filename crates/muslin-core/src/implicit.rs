@@ -310,7 +310,7 @@ pub(crate) fn integrate(
         .par_iter_mut()
         .enumerate()
         .with_min_len(job_len(bending.len()))
-        .for_each(|(k, d)| *d = bending.acting_curvature(k, v0, &state.seams_closed_at));
+        .for_each(|(k, d)| *d = bending.acting_curvature(k, v0, &s.joined));
 
     // Per particle: right-hand side, preconditioner, constraint.
     let g = &model.gather;

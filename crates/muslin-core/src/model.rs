@@ -101,6 +101,27 @@ impl Bending {
             .fold(DVec3::ZERO, |acc, (&v, &w)| acc + positions[v as usize] * w)
     }
 
+    /// Adds the three stencils of a particle's plate energy
+    /// `½ B A (|x_uu|² + 2|x_uv|² + |x_vv|²)`: the second-derivative
+    /// coefficients of the points `ids` ([`second_derivative_stencils`]),
+    /// scaled by `scale` = √(B A).
+    fn push_plate(&mut self, ids: &[u32], [uu, uv, vv]: [Vec<f64>; 3], scale: f64) {
+        if self.starts.is_empty() {
+            self.starts.push(0);
+        }
+        for (coefficients, factor) in [(uu, scale), (vv, scale), (uv, scale * SQRT_2)] {
+            let k = self.len() as u32;
+            for (&j, &c) in ids.iter().zip(&coefficients) {
+                if c != 0.0 {
+                    self.vertices.push(j);
+                    self.weights.push(c * factor);
+                    self.stencil_of.push(k);
+                }
+            }
+            self.starts.push(self.vertices.len() as u32);
+        }
+    }
+
     /// Does stencil `k` act, given the seams' joining times (a seam's
     /// stencils act once it is joined)?
     #[inline]
@@ -425,7 +446,13 @@ impl ModelBuilder {
                 layer: piece.layer,
             });
         }
-        add_seams(&mut model, &self.seams, &outline_counts, &self.sewing)?;
+        // Seam bands come with the bending across seams that unfolds them.
+        let sewing = Sewing {
+            seam_bending: self.sewing.seam_bending
+                || self.self_collision.is_some_and(|c| c.seam_bands),
+            ..self.sewing
+        };
+        add_seams(&mut model, &self.seams, &outline_counts, &sewing)?;
         add_seam_bending(&mut model);
         if self.sewing.hold && !self.held.is_empty() {
             model.hold = vec![0.0; model.rest.len()];
@@ -688,44 +715,53 @@ fn add_bending_and_edges(model: &mut Model, triangles: &[[u32; 3]], rest: &[DVec
     }
     pairs.sort_unstable();
     pairs.dedup();
-    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); n];
     for &(a, b) in &pairs {
         model.edges.push((
             [a + base, b + base],
             (rest[b as usize] - rest[a as usize]).length(),
         ));
-        ring[a as usize].push(b);
-        ring[b as usize].push(a);
     }
+    let ring = neighbour_lists(n, pairs.iter().map(|&(a, b)| [a, b]));
     let bending = model.fabric.bending;
     if bending <= 0.0 {
         return;
     }
     let out = &mut model.bending;
-    if out.starts.is_empty() {
-        out.starts.push(0);
-    }
     for (v, &area) in vertex_area.iter().enumerate() {
         if area <= 0.0 {
             continue;
         }
-        let Some((points, [uu, uv, vv])) = second_derivative_stencils(v, rest, &ring) else {
+        let Some((points, coefficients)) = second_derivative_stencils(v, rest, &ring) else {
             continue;
         };
+        let ids: Vec<u32> = points.iter().map(|&j| j + base).collect();
         // E_v = ½ B A_v (|x_uu|² + 2|x_uv|² + |x_vv|²).
-        let scale = (bending * area).sqrt();
-        for (coefficients, factor) in [(uu, scale), (vv, scale), (uv, scale * SQRT_2)] {
-            let k = out.len() as u32;
-            for (&j, &c) in points.iter().zip(&coefficients) {
-                if c != 0.0 {
-                    out.vertices.push(j + base);
-                    out.weights.push(c * factor);
-                    out.stencil_of.push(k);
-                }
-            }
-            out.starts.push(out.vertices.len() as u32);
-        }
+        out.push_plate(&ids, coefficients, (bending * area).sqrt());
     }
+}
+
+/// Per particle, its neighbours along `edges` (both ways), in the edges'
+/// order.
+pub(crate) fn neighbour_lists(
+    n: usize,
+    edges: impl IntoIterator<Item = [u32; 2]>,
+) -> Vec<Vec<u32>> {
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for [a, b] in edges {
+        ring[a as usize].push(b);
+        ring[b as usize].push(a);
+    }
+    ring
+}
+
+/// Grows `points` by one ring of `ring`'s neighbours: sorted, each once.
+fn grow_ring(points: &mut Vec<u32>, ring: &[Vec<u32>]) {
+    let inner = points.clone();
+    for &j in &inner {
+        points.extend(ring[j as usize].iter().copied());
+    }
+    points.sort_unstable();
+    points.dedup();
 }
 
 /// Bending across the seams. A joined seam makes its two pieces one sheet,
@@ -754,11 +790,7 @@ fn add_seam_bending(model: &mut Model) {
     if !seams.sewing.seam_bending || fabric.bending <= 0.0 || seams.pairs.is_empty() {
         return;
     }
-    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); rest.len()];
-    for &([a, b], _) in edges.iter() {
-        ring[a as usize].push(b);
-        ring[b as usize].push(a);
-    }
+    let ring = neighbour_lists(rest.len(), edges.iter().map(|&(e, _)| e));
     // Seam tangent and inward normal of outline particle c in its rest plane.
     let frame = |c: u32, before: u32, after: u32| -> Option<(DVec2, DVec2)> {
         let t = (rest[after as usize] - rest[before as usize]).normalize_or_zero();
@@ -776,17 +808,6 @@ fn add_seam_bending(model: &mut Model) {
             },
         ))
     };
-    let grow = |points: &mut Vec<u32>| {
-        let inner = points.clone();
-        for &j in &inner {
-            points.extend(ring[j as usize].iter().copied());
-        }
-        points.sort_unstable();
-        points.dedup();
-    };
-    if out.starts.is_empty() {
-        out.starts.push(0);
-    }
     out.seam_first = out.len();
     for s in 0..seams.len() {
         let (first, last) = (seams.starts[s] as usize, seams.starts[s + 1] as usize);
@@ -808,8 +829,8 @@ fn add_seam_bending(model: &mut Model) {
             };
             let (mut side_a, mut side_b) = (vec![a], vec![b]);
             for _ in 1..=2 {
-                grow(&mut side_a);
-                grow(&mut side_b);
+                grow_ring(&mut side_a, &ring);
+                grow_ring(&mut side_b, &ring);
                 // A seam within one piece (a dart): a point near both
                 // particles belongs to a's side.
                 side_b.retain(|q| !side_a.contains(q));
@@ -817,6 +838,9 @@ fn add_seam_bending(model: &mut Model) {
                     break; // a and b are neighbours: no unfolding
                 }
                 let ids: Vec<u32> = side_a.iter().chain(&side_b).copied().collect();
+                if ids.len() < 7 {
+                    continue;
+                }
                 let chart: Vec<DVec2> = side_a
                     .iter()
                     .map(|&q| rest[q as usize])
@@ -827,26 +851,15 @@ fn add_seam_bending(model: &mut Model) {
                     .iter()
                     .position(|&q| q == a)
                     .expect("a is on its side");
-                let Some(([uu, uv, vv], gain)) = quadratic_fit(centre, &local, &chart) else {
+                let Some((coefficients, gain)) = quadratic_fit(centre, &local, &chart) else {
                     continue;
                 };
-                if ids.len() < 7 || gain > MAX_STENCIL_GAIN {
+                if gain > MAX_STENCIL_GAIN {
                     continue;
                 }
                 let area = particle_area[a as usize] + particle_area[b as usize];
-                let scale = (fabric.bending * area).sqrt();
-                for (coefficients, factor) in [(uu, scale), (vv, scale), (uv, scale * SQRT_2)] {
-                    let k = out.len() as u32;
-                    for (&j, &c) in ids.iter().zip(&coefficients) {
-                        if c != 0.0 {
-                            out.vertices.push(j);
-                            out.weights.push(c * factor);
-                            out.stencil_of.push(k);
-                        }
-                    }
-                    out.starts.push(out.vertices.len() as u32);
-                    out.seam_of.push(s as u32);
-                }
+                out.push_plate(&ids, coefficients, (fabric.bending * area).sqrt());
+                out.seam_of.extend([s as u32; 3]);
                 break;
             }
         }
@@ -877,12 +890,7 @@ fn second_derivative_stencils(
         .collect();
     for rings in 1..=3 {
         if rings > 1 {
-            let inner = points.clone();
-            for &j in &inner {
-                points.extend(ring[j as usize].iter().copied());
-            }
-            points.sort_unstable();
-            points.dedup();
+            grow_ring(&mut points, ring);
         }
         if points.len() < 7 {
             continue;

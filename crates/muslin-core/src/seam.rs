@@ -122,8 +122,9 @@ pub struct Sewing {
     pub hold: bool,
     /// A joined seam bends as the cloth beside it: stencils across its line
     /// (`model::add_seam_bending`). Off: a seam is a free hinge. Off by
-    /// default, on with seam bands ([`crate::SelfCollision::seam_bands`],
-    /// whose folds through each other it unfolds): measured alone, it left
+    /// default; the builder switches it on with seam bands
+    /// ([`crate::SelfCollision::seam_bands`], whose folds through each
+    /// other it is to unfold): measured alone, it left
     /// the GarmentCode hoody unsettled in 3 of 5 runs at 2 cm against 1 of
     /// 5 (docs/benchmarks.md, "Bending across seams; seam bands").
     pub seam_bending: bool,

@@ -524,9 +524,6 @@ impl SceneFile {
                     .validate()
                     .map_err(|message| ctx.at(&span, message))?;
                 builder.self_collision = Some(settings);
-                // Seam bands come with the bending across seams that
-                // unfolds them (`Sewing::seam_bending`).
-                builder.sewing.seam_bending = settings.seam_bands;
             }
         }
         if let Some(g) = sim.gravity {

@@ -147,8 +147,6 @@ pub fn sew_scene(
     let mut builder = ModelBuilder::new(options.fabric.clone()).object(body_name, body);
     add_assembly(&mut builder, assembly);
     builder.self_collision = options.self_collision;
-    // Seam bands come with the bending across seams that unfolds them.
-    builder.sewing.seam_bending = options.self_collision.is_some_and(|c| c.seam_bands);
     Ok(BuiltScene {
         name: pattern.name.clone(),
         builder,
