@@ -4,12 +4,19 @@
 //! 1. [`push`], on the end positions `x1` the integration and the object
 //!    stages proposed for the step that started at `x0` (which is free of
 //!    cloth intersections):
-//!    - **broad phase**: a spatial hash of the triangles' swept boxes
-//!      (`x0 ∪ x1`, grown by the thickness and a margin), rebuilt every
-//!      step; triangle pairs whose boxes overlap give the vertex–triangle
-//!      and edge–edge pairs, each found once (every particle and edge is
-//!      paired from the one triangle that owns it), less those whose start
-//!      distance minus their travel exceeds the thickness;
+//!    - **broad phase**: a bounding-volume hierarchy over the triangles
+//!      ([`crate::surface_bvh`], built once from the pattern layout),
+//!      refitted to their swept boxes (`x0 ∪ x1`, grown by the thickness
+//!      and a margin); triangle pairs whose boxes overlap give the
+//!      vertex–triangle and edge–edge pairs, each found once (every
+//!      particle and edge is paired from the one triangle that owns it),
+//!      less those whose start distance minus their travel exceeds the
+//!      thickness, and less those within a patch that cannot meet itself
+//!      this step (normal-cone culling: a patch of one piece whose normals
+//!      stay within 60° of an axis and whose boundary, projected across it,
+//!      stays a simple polygon). The pairs are sorted by their particles
+//!      and edges, so what follows does not depend on the order the
+//!      hierarchy visits them in;
 //!    - **proximity**: each pair keeps the side it had at `x0`; a pair closer
 //!      than the thickness at `x1` (or passed through, when it started over
 //!      the triangle) is pushed apart along the triangle normal (edge–edge:
@@ -21,8 +28,10 @@
 //!      particle is checked against the objects again, and loses its
 //!      velocity against the push and gains none (inelastic: no energy
 //!      added).
-//! 2. [`fail_safe`]: every pair's trajectory
-//!    `x0 → x` is tested for an actual crossing (the times its four points
+//! 2. [`fail_safe`]: the pairs are searched again around particles the
+//!    push moved farther than the margin, and in culled patches the push
+//!    moved that no longer pass the culling test; then every pair's
+//!    trajectory `x0 → x` is tested for an actual crossing (the times its four points
 //!    are coplanar, a cubic, then the distance at those times). Each
 //!    particle of a crossing pair stays where the step started (`x = x0`,
 //!    `v = 0`), repeated until no pair crosses. Since `x0` had no
@@ -54,6 +63,7 @@
 use crate::collision::query::closest_segment_segment;
 use crate::mesh::Aabb;
 use crate::model::Model;
+use crate::surface_bvh::{normal_blend, Motion, Refit, SurfaceBvh};
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -114,9 +124,6 @@ impl SelfCollision {
     }
 }
 
-/// Hash cell size in mean edge lengths.
-const CELL_EDGES: f64 = 1.0;
-
 /// Self-collision data of a model: settings and the cloth topology.
 #[derive(Clone, Debug)]
 pub struct ClothCollision {
@@ -135,8 +142,8 @@ pub struct ClothCollision {
     /// it owns: each particle and edge is owned by its first triangle, and
     /// is paired only from there (no pair found twice).
     owned: Vec<u8>,
-    /// Hash cell size [m]: about two mean edge lengths.
-    pub cell: f64,
+    /// The broad phase's hierarchy over the triangles.
+    bvh: SurfaceBvh,
     /// Per particle, the seam bands it lies in: entries `2 s + side` in
     /// `band[band_starts[i]..band_starts[i + 1]]` (side 0: the seam's first
     /// edge's piece, 1: the second's), within [`BAND_RINGS`] rings of the
@@ -182,15 +189,6 @@ impl ClothCollision {
             partners.extend_from_slice(&l);
             partner_starts.push(partners.len() as u32);
         }
-        let mean_edge = if edges.is_empty() {
-            0.01
-        } else {
-            edges
-                .iter()
-                .map(|&[a, b]| (model.rest[a as usize] - model.rest[b as usize]).length())
-                .sum::<f64>()
-                / edges.len() as f64
-        };
         let mut vertex_owned = vec![false; n];
         let mut edge_owned = vec![false; edges.len()];
         let owned = model
@@ -228,7 +226,7 @@ impl ClothCollision {
             partner_starts,
             partners,
             owned,
-            cell: (CELL_EDGES * mean_edge).max(4.0 * thickness).max(1e-4),
+            bvh: SurfaceBvh::new(model),
             band_starts,
             band,
             bands,
@@ -359,138 +357,6 @@ pub struct ClothStepReport {
     pub rounds: usize,
 }
 
-/// A spatial hash of boxes: cells of side `cell`, hashed into a power-of-two
-/// table; entries sorted by bucket then box, so queries visit them in a
-/// fixed order (determinism).
-#[derive(Clone, Debug, Default)]
-struct SpatialHash {
-    inv_cell: f64,
-    mask: u64,
-    starts: Vec<u32>,
-    items: Vec<u32>,
-    /// Per box, the cell of its low corner.
-    lo: Vec<[i64; 3]>,
-}
-
-/// `t.floor() as i64`, without the call into libm that `floor` is on the
-/// baseline x86-64 target (no SSE4.1): 8 % of the self-collision stage's
-/// samples. Same result for every input, infinities and NaN included.
-#[inline]
-fn floor_i64(t: f64) -> i64 {
-    let i = t as i64;
-    i.saturating_sub(((i as f64) > t) as i64)
-}
-
-#[inline]
-fn cells_of(p: DVec3, inv_cell: f64) -> [i64; 3] {
-    [p.x, p.y, p.z].map(|t| floor_i64(t * inv_cell))
-}
-
-#[inline]
-fn cell_range(b: &Aabb, inv_cell: f64) -> ([i64; 3], [i64; 3]) {
-    (cells_of(b.min, inv_cell), cells_of(b.max, inv_cell))
-}
-
-#[inline]
-fn bucket(c: [i64; 3], mask: u64) -> u32 {
-    let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-        ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
-    ((h ^ (h >> 29)) & mask) as u32
-}
-
-/// Most cells visited along an axis: a box wider than this many cells is a
-/// particle moving absurdly fast (the blow-up check stops runs long before).
-const CELLS_PER_AXIS: i64 = 64;
-
-#[inline]
-fn clamped_range(b: &Aabb, inv_cell: f64) -> ([i64; 3], [i64; 3]) {
-    let (lo, hi) = cell_range(b, inv_cell);
-    (lo, [0, 1, 2].map(|k| hi[k].min(lo[k] + CELLS_PER_AXIS - 1)))
-}
-
-impl SpatialHash {
-    fn build(&mut self, boxes: &[Aabb], cell: f64) {
-        self.inv_cell = 1.0 / cell;
-        let table = (2 * boxes.len()).next_power_of_two().max(64);
-        self.mask = table as u64 - 1;
-        let (inv, mask) = (self.inv_cell, self.mask);
-        let entries: Vec<(u32, u32)> = boxes
-            .par_iter()
-            .enumerate()
-            .with_min_len(4096)
-            .flat_map_iter(|(i, b)| {
-                let (lo, hi) = clamped_range(b, inv);
-                (lo[2]..=hi[2]).flat_map(move |z| {
-                    (lo[1]..=hi[1]).flat_map(move |y| {
-                        (lo[0]..=hi[0]).map(move |x| (bucket([x, y, z], mask), i as u32))
-                    })
-                })
-            })
-            .collect();
-        self.starts.clear();
-        self.starts.resize(table + 1, 0);
-        for &(k, _) in &entries {
-            self.starts[k as usize + 1] += 1;
-        }
-        for k in 0..table {
-            self.starts[k + 1] += self.starts[k];
-        }
-        self.items.clear();
-        self.items.resize(entries.len(), 0);
-        let mut fill = self.starts.clone();
-        // Entries come in box order, so each bucket lists boxes ascending
-        // (a box whose cells collide in a bucket repeats: adjacent).
-        for &(k, i) in &entries {
-            self.items[fill[k as usize] as usize] = i;
-            fill[k as usize] += 1;
-        }
-        boxes
-            .par_iter()
-            .with_min_len(4096)
-            .map(|b| cells_of(b.min, inv))
-            .collect_into_vec(&mut self.lo);
-    }
-
-    /// Calls `f(b)` once for every box `b` that `take(b)` accepts and that
-    /// overlaps box `a`, in a fixed order: a pair is taken in the one cell
-    /// holding the low corner of the boxes' intersection (the larger of
-    /// their low corners' cells, kept from the build), so no list needs
-    /// sorting.
-    fn for_each_overlap(
-        &self,
-        boxes: &[Aabb],
-        a: u32,
-        take: impl Fn(u32) -> bool,
-        mut f: impl FnMut(u32),
-    ) {
-        let ba = &boxes[a as usize];
-        let (lo, hi) = clamped_range(ba, self.inv_cell);
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
-                for x in lo[0]..=hi[0] {
-                    let k = bucket([x, y, z], self.mask) as usize;
-                    let mut last = u32::MAX;
-                    for &b in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
-                        if b == last || !take(b) {
-                            continue;
-                        }
-                        last = b;
-                        let bb = &boxes[b as usize];
-                        if !ba.overlaps(bb) {
-                            continue;
-                        }
-                        let lb = &self.lo[b as usize];
-                        if [0, 1, 2].map(|k| lo[k].max(lb[k])) == [x, y, z] {
-                            f(b);
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
 /// A pair of cloth features near each other this step.
 #[derive(Clone, Copy, Debug)]
 enum Pair {
@@ -516,8 +382,12 @@ enum Pair {
 /// Workspace of the stage.
 #[derive(Clone, Debug, Default)]
 pub struct ClothScratch {
-    hash: SpatialHash,
+    refit: Refit,
     triangle_boxes: Vec<Aabb>,
+    /// Per triangle, its normals over the step ([`normal_blend`]).
+    normals: Vec<[DVec3; 3]>,
+    /// The patches the last full search culled.
+    culled: Vec<u32>,
     pairs: Vec<Pair>,
     before: Vec<DVec3>,
     held: Vec<bool>,
@@ -536,6 +406,15 @@ impl ClothScratch {
 }
 
 impl Pair {
+    /// The pair's features, as a sort key: vertex–triangle pairs by
+    /// particle then triangle, then edge–edge pairs by their edges.
+    fn key(&self) -> u64 {
+        match *self {
+            Pair::VertexFace { p, t, .. } => ((p as u64) << 32) | t as u64,
+            Pair::EdgeEdge { a, b, .. } => (1 << 63) | ((a as u64) << 32) | b as u64,
+        }
+    }
+
     /// The particles of the pair and their weights in the contact point
     /// (the first with +, the others with −), for the given positions.
     fn stencil(&self, cloth: &ClothCollision, model: &Model) -> [u32; 4] {
@@ -830,12 +709,45 @@ pub fn fail_safe(
         .with_min_len(4096)
         .map(|(x, b)| (*x - *b).length() > margin(cloth))
         .collect();
-    if far.iter().any(|&f| f) {
-        let dirty: Vec<bool> = model
+    // The patches the search culled hold for the motion it saw; one whose
+    // particles a push moved is tested again for the motion as it now is,
+    // and searched if it fails.
+    let pushed: Vec<bool> = scratch.moved(x).collect();
+    let touched: Vec<u32> = scratch
+        .culled
+        .iter()
+        .copied()
+        .filter(|&i| cloth.bvh.node_particles(i).any(|p| pushed[p as usize]))
+        .collect();
+    let mut failed: Vec<u32> = Vec::new();
+    if !touched.is_empty() {
+        let normals: Vec<[DVec3; 3]> = model
+            .triangles
+            .par_iter()
+            .with_min_len(4096)
+            .map(|t| normal_blend(t, x0, x))
+            .collect();
+        let motion = Motion {
+            x0,
+            x1: x,
+            normals: &normals,
+        };
+        failed = touched
+            .into_par_iter()
+            .filter(|&i| !cloth.bvh.still_culled(i, &motion))
+            .collect();
+    }
+    if far.iter().any(|&f| f) || !failed.is_empty() {
+        let mut dirty: Vec<bool> = model
             .triangles
             .iter()
             .map(|t| t.iter().any(|&i| far[i as usize]))
             .collect();
+        for &i in &failed {
+            for &t in cloth.bvh.node_triangles(i) {
+                dirty[t as usize] = true;
+            }
+        }
         find_pairs(model, cloth, x0, x, 0.0, Some(&dirty), scratch);
     }
     scratch.held.clear();
@@ -915,9 +827,11 @@ fn margin(cloth: &ClothCollision) -> f64 {
 /// whose swept boxes overlap. A pair is dropped when its distance at the
 /// start, less the distance its particles travel, is still more than the
 /// thickness (distance is 1-Lipschitz in the motion): this leaves out the
-/// flat neighbourhood of each particle. With `dirty` (per triangle) only
-/// the pairs of the dirty triangles are searched, and added to the pairs
-/// already there.
+/// flat neighbourhood of each particle. Pairs within a patch the hierarchy
+/// culls for this motion are not searched (the patches are kept in
+/// `scratch.culled` by a full search). The pairs found come sorted
+/// ([`Pair::key`]). With `dirty` (per triangle) only the pairs of the dirty
+/// triangles are searched, and added to the pairs already there.
 fn find_pairs(
     model: &Model,
     cloth: &ClothCollision,
@@ -946,8 +860,24 @@ fn find_pairs(
         .with_min_len(4096)
         .map(swept_triangle)
         .collect_into_vec(&mut scratch.triangle_boxes);
-    scratch.hash.build(&scratch.triangle_boxes, cloth.cell);
-    let (hash, boxes) = (&scratch.hash, &scratch.triangle_boxes);
+    model
+        .triangles
+        .par_iter()
+        .with_min_len(4096)
+        .map(|t| normal_blend(t, x0, x1))
+        .collect_into_vec(&mut scratch.normals);
+    cloth.bvh.refit(
+        &scratch.triangle_boxes,
+        Some(&scratch.normals),
+        dirty,
+        &mut scratch.refit,
+    );
+    let boxes = &scratch.triangle_boxes;
+    let motion = Motion {
+        x0,
+        x1,
+        normals: &scratch.normals,
+    };
     let open = &scratch.open_bands;
     let banded = open.iter().any(|&o| o);
     let fixed = |ids: [u32; 4]| ids.iter().all(|&i| model.inverse_mass[i as usize] == 0.0);
@@ -1012,61 +942,48 @@ fn find_pairs(
             over,
         });
     };
-    const CHUNK: usize = 512;
-    let nt = model.triangles.len();
-    let found: Vec<Vec<Pair>> = (0..nt.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut out = Vec::new();
-            for ta in (c * CHUNK) as u32..((c + 1) * CHUNK).min(nt) as u32 {
-                if dirty.is_some_and(|d| !d[ta as usize]) {
+    let (found, culled) = cloth.bvh.pairs(
+        &scratch.refit,
+        boxes,
+        Some(&motion),
+        dirty,
+        |ta, tb, out: &mut Vec<Pair>| {
+            let (va, ea) = (
+                model.triangles[ta as usize],
+                cloth.triangle_edges[ta as usize],
+            );
+            let (vb, eb) = (
+                model.triangles[tb as usize],
+                cloth.triangle_edges[tb as usize],
+            );
+            let (own_a, own_b) = (cloth.owned[ta as usize], cloth.owned[tb as usize]);
+            for k in 0..3 {
+                if own_a & (1 << k) != 0 {
+                    vertex_face(va[k], tb, out);
+                }
+                if own_b & (1 << k) != 0 {
+                    vertex_face(vb[k], ta, out);
+                }
+            }
+            for (i, &e) in ea.iter().enumerate() {
+                if own_a & (8 << i) == 0 {
                     continue;
                 }
-                // Each pair of boxes once: from the lower index, or, in a
-                // search of the dirty triangles, from the dirty one (the
-                // lower when both are).
-                let take = |tb: u32| match dirty {
-                    None => tb > ta,
-                    Some(d) => tb != ta && (tb > ta || !d[tb as usize]),
-                };
-                let (va, ea) = (
-                    model.triangles[ta as usize],
-                    cloth.triangle_edges[ta as usize],
-                );
-                let own_a = cloth.owned[ta as usize];
-                hash.for_each_overlap(boxes, ta, take, |tb| {
-                    let (vb, eb) = (
-                        model.triangles[tb as usize],
-                        cloth.triangle_edges[tb as usize],
-                    );
-                    let own_b = cloth.owned[tb as usize];
-                    for k in 0..3 {
-                        if own_a & (1 << k) != 0 {
-                            vertex_face(va[k], tb, &mut out);
-                        }
-                        if own_b & (1 << k) != 0 {
-                            vertex_face(vb[k], ta, &mut out);
-                        }
+                for (j, &f) in eb.iter().enumerate() {
+                    if own_b & (8 << j) != 0 {
+                        edge_edge(e.min(f), e.max(f), out);
                     }
-                    for (i, &e) in ea.iter().enumerate() {
-                        if own_a & (8 << i) == 0 {
-                            continue;
-                        }
-                        for (j, &f) in eb.iter().enumerate() {
-                            if own_b & (8 << j) != 0 {
-                                edge_edge(e.min(f), e.max(f), &mut out);
-                            }
-                        }
-                    }
-                });
+                }
             }
-            out
-        })
-        .collect();
+        },
+    );
+    let mut found = found;
+    found.sort_unstable_by_key(Pair::key);
     if dirty.is_none() {
         scratch.pairs.clear();
+        scratch.culled = culled;
     }
-    scratch.pairs.extend(found.into_iter().flatten());
+    scratch.pairs.extend(found);
 }
 
 /// Times in [0, 1] where `(B(t) × C(t)) · P(t) = 0` for linear `B, C, P`
@@ -1286,33 +1203,21 @@ fn intersecting_pairs(
         .iter()
         .map(|t| Aabb::from_points(t.map(|i| positions[i as usize])))
         .collect();
-    let mut hash = SpatialHash::default();
-    hash.build(&boxes, cloth.cell);
-    let found: Vec<Vec<(u32, u32)>> = (0..model.triangles.len() as u32)
-        .into_par_iter()
-        .with_min_len(256)
-        .map(|t| {
-            let a = model.triangles[t as usize];
-            let pa = a.map(|i| positions[i as usize]);
-            let mut out = Vec::new();
-            hash.for_each_overlap(
-                &boxes,
-                t,
-                |u| u > t,
-                |u| {
-                    let b = model.triangles[u as usize];
-                    if !keep(t, u) || a.iter().any(|&i| b.iter().any(|&j| cloth.related(i, j))) {
-                        return;
-                    }
-                    if triangles_intersect(pa, b.map(|i| positions[i as usize])) {
-                        out.push((t, u));
-                    }
-                },
-            );
-            out
-        })
-        .collect();
-    found.into_iter().flatten().collect()
+    let mut refit = Refit::default();
+    cloth.bvh.refit(&boxes, None, None, &mut refit);
+    let (mut found, _) = cloth.bvh.pairs(&refit, &boxes, None, None, |t, u, out| {
+        let (t, u) = (t.min(u), t.max(u));
+        let (a, b) = (model.triangles[t as usize], model.triangles[u as usize]);
+        if !keep(t, u) || a.iter().any(|&i| b.iter().any(|&j| cloth.related(i, j))) {
+            return;
+        }
+        let pa = a.map(|i| positions[i as usize]);
+        if triangles_intersect(pa, b.map(|i| positions[i as usize])) {
+            out.push((t, u));
+        }
+    });
+    found.sort_unstable();
+    found
 }
 
 /// Pairs of cloth triangles that intersect, by an exact test (Shewchuk's
@@ -1360,7 +1265,8 @@ pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{find_pairs, floor_i64, margin, ClothScratch, Pair};
+    use super::{closest_on_triangle, find_pairs, margin, ClothScratch, Pair};
+    use crate::collision::query::closest_segment_segment;
     use crate::{Contour, DVec3, ModelBuilder, Piece, Placement, SelfCollision};
 
     fn key(p: &Pair) -> (u8, u32, u32) {
@@ -1420,37 +1326,94 @@ mod tests {
         assert!(missing.is_empty(), "missed {missing:?}");
     }
 
+    /// The search skips pairs within flat patches (normal-cone culling), and
+    /// leaves out no pair in contact: a strip in a Z fold (its outer layers
+    /// face the same way, 3 mm apart, a layer between them) and a strip
+    /// rolled up (its turns face the same way, 3 mm apart). Every
+    /// vertex–triangle and edge–edge pair nearer than the thickness plus the
+    /// margin, by brute force, is among the pairs found.
     #[test]
-    fn floor_without_libm_matches_floor_everywhere() {
-        let mut values = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.0,
-            -1.0,
-            -1.0 - f64::EPSILON,
-            1.0 - f64::EPSILON / 2.0,
-            -1e-300,
-            2f64.powi(53) + 2.0,
-            -(2f64.powi(53) + 2.0),
-            9.3e18,
-            -9.3e18,
-            f64::MAX,
-            f64::MIN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-        ];
-        // And a sweep of cell coordinates as the hash computes them.
-        let mut x = -1234.567_f64;
-        while x < 1234.0 {
-            values.push(x);
-            values.push(x * 0.1 / 0.023);
-            x += 0.173;
-        }
-        for t in values {
-            assert_eq!(floor_i64(t), t.floor() as i64, "{t:e}");
+    fn culling_flat_patches_leaves_out_no_pair_in_contact() {
+        let mut p = Piece::new("strip", Contour::rectangle(0.6, 0.06), 0.01);
+        p.placement = Placement::horizontal(DVec3::ZERO);
+        let mut builder = ModelBuilder::new(crate::Fabric::default());
+        builder.pieces = vec![p];
+        builder.self_collision = Some(SelfCollision::default());
+        let model = builder.build().unwrap();
+        let cloth = model.self_collision.as_ref().unwrap();
+        let reach = cloth.thickness + margin(cloth);
+        let g = 0.0015;
+        let zfold = |p: DVec3| {
+            let u = p.x / 0.2;
+            let x = match u {
+                u if u < 1.0 => u,
+                u if u < 2.0 => 2.0 - u,
+                u => u - 2.0,
+            };
+            DVec3::new(0.2 * x, g * u, p.z)
+        };
+        let roll = |p: DVec3| {
+            let theta = p.x / 0.04;
+            let r = 0.04 + 2.0 * g * theta / std::f64::consts::TAU;
+            DVec3::new(r * theta.cos(), r * theta.sin(), p.z)
+        };
+        for (name, shape) in [
+            ("z fold", &zfold as &dyn Fn(DVec3) -> DVec3),
+            ("roll", &roll),
+        ] {
+            let x: Vec<DVec3> = model.initial_positions.iter().map(|&p| shape(p)).collect();
+            let mut s = ClothScratch::default();
+            find_pairs(&model, cloth, &x, &x, margin(cloth), None, &mut s);
+            let found: std::collections::BTreeSet<_> = s.pairs.iter().map(key).collect();
+            let mut near = Vec::new();
+            for p in 0..x.len() as u32 {
+                for (t, tri) in model.triangles.iter().enumerate() {
+                    if tri.iter().any(|&q| cloth.related(p, q)) {
+                        continue;
+                    }
+                    let [a, b, c] = tri.map(|i| x[i as usize]);
+                    let w = closest_on_triangle(x[p as usize], a, b, c);
+                    let q = a * w[0] + b * w[1] + c * w[2];
+                    if (x[p as usize] - q).length() < reach {
+                        near.push((0, p, t as u32));
+                    }
+                }
+            }
+            for (e, &[a0, a1]) in cloth.edges.iter().enumerate() {
+                for (f, &[b0, b1]) in cloth.edges.iter().enumerate().skip(e + 1) {
+                    if [a0, a1]
+                        .iter()
+                        .any(|&i| cloth.related(i, b0) || cloth.related(i, b1))
+                    {
+                        continue;
+                    }
+                    let [p, q, r, t] = [a0, a1, b0, b1].map(|i| x[i as usize]);
+                    let (sa, tb) = closest_segment_segment(p, q, r, t);
+                    if (r.lerp(t, tb) - p.lerp(q, sa)).length() < reach {
+                        near.push((1, e as u32, f as u32));
+                    }
+                }
+            }
+            assert!(near.len() > 500, "{name}: {} pairs in contact", near.len());
+            let missing: Vec<_> = near.iter().filter(|k| !found.contains(k)).collect();
+            assert!(
+                missing.is_empty(),
+                "{name}: missed {} of {}: {:?}",
+                missing.len(),
+                near.len(),
+                &missing[..missing.len().min(5)]
+            );
+            // The culling is at work: most triangles lie in culled patches.
+            let culled: usize = s
+                .culled
+                .iter()
+                .map(|&i| cloth.bvh.node_triangles(i).len())
+                .sum();
+            assert!(
+                2 * culled > model.triangles.len(),
+                "{name}: {culled} of {} triangles culled",
+                model.triangles.len()
+            );
         }
     }
 }

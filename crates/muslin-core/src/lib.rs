@@ -23,6 +23,7 @@ pub mod shapes;
 pub mod sim;
 pub mod solver;
 pub mod state;
+mod surface_bvh;
 
 pub use cloth::SelfCollision;
 pub use collision::grid::GridSpec;
