@@ -10,21 +10,24 @@
 //!
 //! **Culling** (Volino & Magnenat-Thalmann 1994, "Efficient self-collision
 //! detection on smoothly discretized surface animations using geometrical
-//! shape regularity"). A patch that is a disk (its boundary one closed loop
-//! of edges), whose triangle normals all lie within [`FLAT_ANGLE`] (< 90°)
-//! of an axis, and whose boundary projected onto the plane across that
-//! axis does not cross itself, projects one-to-one onto that plane: the
-//! number of triangles over a point of the plane is the projected
-//! boundary's winding number about it, 1 inside a simple loop. So no two of
-//! its triangles that share no corner meet. Here this holds for the whole
+//! shape regularity"). Take a patch of one piece whose boundary is one
+//! closed walk of edges, or walks that touch at corners where the patch's
+//! triangles meet in separate fans; whose triangle normals all lie within
+//! [`FLAT_ANGLE`] (< 90°) of an axis; and whose boundary, projected onto
+//! the plane across that axis, crosses and folds onto itself nowhere, with
+//! the fans at a shared corner apart. Then it projects one-to-one onto
+//! that plane: the number of its triangles over a point is the projected
+//! boundary's winding number about it, at most 1. So no two of its
+//! triangles that share no corner meet. Here this holds for the whole
 //! step: a triangle's normal while its corners move linearly is a positive
 //! blend of three vectors (at the start, at the end, and a mixed term), all
 //! kept within the cone; and the boundary is tested as moving segments
-//! (the times an end crosses another segment, a quadratic). The search
-//! then skips the pairs within such a patch: none of them can cross during
-//! the step, and a patch laid out in one sheet has no layers to keep apart.
-//! Tested only on patches of at least [`MIN_CULLED`] triangles: on smaller
-//! ones the test costs about what the pairs it saves do.
+//! (the times an end crosses another segment, or two sides at a corner
+//! turn parallel: quadratics). The search then skips the pairs within such
+//! a patch: none of them can cross during the step, and a patch laid out
+//! in one sheet has no layers to keep apart. Leaves of fewer than
+//! [`MIN_CULLED`] triangles are not tested (their one to three pairs cost
+//! less than the test).
 //!
 //! Every query visits node pairs in a fixed order, so the pairs come out in
 //! the same order whatever the thread count.
@@ -33,7 +36,7 @@ use crate::mesh::Aabb;
 use crate::model::Model;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// Most triangles in a leaf.
 const LEAF: usize = 4;
@@ -62,9 +65,10 @@ pub struct SurfaceBvh {
     order: Vec<u32>,
     /// Triangle corners (particle indices).
     corners: Vec<[u32; 3]>,
-    /// Per node, its boundary loop when it is a disk of one piece with at
-    /// least [`MIN_CULLED`] triangles (else empty): particle indices in
-    /// order, `loops[loop_starts[i]..loop_starts[i + 1]]`.
+    /// Per node of one piece with at least [`MIN_CULLED`] triangles, its
+    /// boundary as closed walks of particles ([`boundary_walk`]; empty when
+    /// it is not one such boundary): `loops[loop_starts[i]..loop_starts[i +
+    /// 1]]`.
     loop_starts: Vec<u32>,
     loops: Vec<u32>,
 }
@@ -178,7 +182,8 @@ impl SurfaceBvh {
     }
 
     /// Each node's boundary (its oriented edges whose reverse is not in
-    /// it), children before parents; kept as a loop where it is one.
+    /// it), children before parents; kept as walks ([`boundary_walk`]) where
+    /// it is one such boundary.
     fn find_loops(&mut self, piece_of: &[u32]) {
         let n = self.nodes.len();
         let mut boundary: Vec<Vec<[u32; 2]>> = vec![Vec::new(); n];
@@ -199,10 +204,10 @@ impl SurfaceBvh {
                 e.append(&mut std::mem::take(&mut boundary[r]));
                 e
             };
-            let set: HashMap<[u32; 2], usize> = edges.iter().map(|&e| (e, 0)).collect();
+            let set: HashSet<[u32; 2]> = edges.iter().copied().collect();
             let open: Vec<[u32; 2]> = edges
                 .into_iter()
-                .filter(|&[a, b]| !set.contains_key(&[b, a]))
+                .filter(|&[a, b]| !set.contains(&[b, a]))
                 .collect();
             let tris = self.triangles(i as u32);
             let one_piece = tris
