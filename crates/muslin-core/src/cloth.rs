@@ -721,20 +721,10 @@ pub fn fail_safe(
         .collect();
     let mut failed: Vec<u32> = Vec::new();
     if !touched.is_empty() {
-        let normals: Vec<[DVec3; 3]> = model
-            .triangles
-            .par_iter()
-            .with_min_len(4096)
-            .map(|t| normal_blend(t, x0, x))
-            .collect();
-        let motion = Motion {
-            x0,
-            x1: x,
-            normals: &normals,
-        };
+        let x: &[DVec3] = x;
         failed = touched
             .into_par_iter()
-            .filter(|&i| !cloth.bvh.still_culled(i, &motion))
+            .filter(|&i| !cloth.bvh.still_culled(i, x0, x))
             .collect();
     }
     if far.iter().any(|&f| f) || !failed.is_empty() {
@@ -873,11 +863,7 @@ fn find_pairs(
         &mut scratch.refit,
     );
     let boxes = &scratch.triangle_boxes;
-    let motion = Motion {
-        x0,
-        x1,
-        normals: &scratch.normals,
-    };
+    let motion = Motion { x0, x1 };
     let open = &scratch.open_bands;
     let banded = open.iter().any(|&o| o);
     let fixed = |ids: [u32; 4]| ids.iter().all(|&i| model.inverse_mass[i as usize] == 0.0);

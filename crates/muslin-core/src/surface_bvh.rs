@@ -91,14 +91,11 @@ pub struct Refit {
     marked: Vec<bool>,
 }
 
-/// The motion of a step, for culling: start and end positions, and per
-/// triangle the three vectors whose positive blends are its normal during
-/// the step ([`normal_blend`]).
+/// The motion of a step, for culling: start and end positions.
 #[derive(Clone, Copy)]
 pub struct Motion<'a> {
     pub x0: &'a [DVec3],
     pub x1: &'a [DVec3],
-    pub normals: &'a [[DVec3; 3]],
 }
 
 /// A traversal task: the pairs within a node, or between two nodes.
@@ -247,7 +244,7 @@ impl SurfaceBvh {
     }
 
     /// Refits the node boxes to the triangles' `boxes` and, with `normals`
-    /// ([`Motion::normals`]), the normal cones; with `marks` (per triangle)
+    /// (per triangle, [`normal_blend`] of the step), the normal cones; with `marks` (per triangle)
     /// only pairs with a marked triangle are to be searched.
     pub fn refit(
         &self,
@@ -300,14 +297,14 @@ impl SurfaceBvh {
     }
 
     /// Whether node `i`, culled for some motion, may still be culled for
-    /// this one (its cone found afresh from its triangles).
-    pub fn still_culled(&self, i: u32, motion: &Motion) -> bool {
-        let cone = cone_of(
-            self.triangles(i)
-                .iter()
-                .flat_map(|&t| motion.normals[t as usize]),
-        );
-        self.culled(i, cone, motion)
+    /// the step `x0 → x1` (its cone found afresh from its triangles).
+    pub fn still_culled(&self, i: u32, x0: &[DVec3], x1: &[DVec3]) -> bool {
+        let normals: Vec<DVec3> = self
+            .triangles(i)
+            .iter()
+            .flat_map(|&t| normal_blend(&self.corners[t as usize], x0, x1))
+            .collect();
+        self.culled(i, cone_of(normals.iter().copied()), &Motion { x0, x1 })
     }
 
     /// The particles of node `i`'s triangles, with repeats.
@@ -947,11 +944,7 @@ mod tests {
             .collect();
         let mut refit = Refit::default();
         bvh.refit(&boxes, Some(&normals), None, &mut refit);
-        let motion = Motion {
-            x0,
-            x1,
-            normals: &normals,
-        };
+        let motion = Motion { x0, x1 };
         let (pairs, culled) = bvh.pairs(&refit, &boxes, Some(&motion), None, |t, u, out| {
             out.push((t, u))
         });
