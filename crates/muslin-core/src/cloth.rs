@@ -31,10 +31,10 @@
 //! 2. [`fail_safe`]: the pairs are searched again around particles the
 //!    push moved farther than the margin, and in culled patches the push
 //!    moved that no longer pass the culling test; then every pair's
-//!    trajectory `x0 → x` is tested for an actual crossing (the times its four points
-//!    are coplanar, a cubic, then the distance at those times). Each
-//!    particle of a crossing pair stays where the step started (`x = x0`,
-//!    `v = 0`), repeated until no pair crosses. Since `x0` had no
+//!    trajectory `x0 → x` is tested for an actual crossing (the times its
+//!    four points are coplanar, a cubic, then the distance at those times).
+//!    Each particle of a crossing pair stays where the step started
+//!    (`x = x0`, `v = 0`), repeated until no pair crosses. Since `x0` had no
 //!    intersection and a particle that stays cannot cross anything, this
 //!    ends, and the cloth never tunnels through itself.
 //!
@@ -928,7 +928,7 @@ fn find_pairs(
             over,
         });
     };
-    let (found, culled) = cloth.bvh.pairs(
+    let (mut found, culled) = cloth.bvh.pairs(
         &scratch.refit,
         boxes,
         Some(&motion),
@@ -963,7 +963,6 @@ fn find_pairs(
             }
         },
     );
-    let mut found = found;
     found.sort_unstable_by_key(Pair::key);
     if dirty.is_none() {
         scratch.pairs.clear();
@@ -1255,13 +1254,6 @@ mod tests {
     use crate::collision::query::closest_segment_segment;
     use crate::{Contour, DVec3, ModelBuilder, Piece, Placement, SelfCollision};
 
-    fn key(p: &Pair) -> (u8, u32, u32) {
-        match *p {
-            Pair::VertexFace { p, t, .. } => (0, p, t),
-            Pair::EdgeEdge { a, b, .. } => (1, a, b),
-        }
-    }
-
     /// The fail-safe's search of the dirty triangles alone, added to the
     /// pairs found before the push, holds every pair a search of the whole
     /// cloth would find: two sheets 6 mm apart, the upper one dented 5 mm
@@ -1301,15 +1293,15 @@ mod tests {
             .map(|t| t.iter().any(|&i| dented(x0[i as usize])))
             .collect();
         find_pairs(&model, cloth, &x0, &x2, 0.0, Some(&dirty), &mut s);
-        let incremental: std::collections::BTreeSet<_> = s.pairs.iter().map(key).collect();
+        let incremental: std::collections::BTreeSet<_> = s.pairs.iter().map(Pair::key).collect();
         assert!(s.pairs.len() > before, "the dent adds pairs");
 
         let mut full = ClothScratch::default();
         find_pairs(&model, cloth, &x0, &x2, 0.0, None, &mut full);
-        let full: std::collections::BTreeSet<_> = full.pairs.iter().map(key).collect();
+        let full: std::collections::BTreeSet<_> = full.pairs.iter().map(Pair::key).collect();
         assert!(!full.is_empty());
         let missing: Vec<_> = full.difference(&incremental).collect();
-        assert!(missing.is_empty(), "missed {missing:?}");
+        assert!(missing.is_empty(), "missed (keys in hex) {missing:x?}");
     }
 
     /// The search skips pairs within flat patches (normal-cone culling), and
@@ -1350,7 +1342,7 @@ mod tests {
             let x: Vec<DVec3> = model.initial_positions.iter().map(|&p| shape(p)).collect();
             let mut s = ClothScratch::default();
             find_pairs(&model, cloth, &x, &x, margin(cloth), None, &mut s);
-            let found: std::collections::BTreeSet<_> = s.pairs.iter().map(key).collect();
+            let found: std::collections::BTreeSet<_> = s.pairs.iter().map(Pair::key).collect();
             let mut near = Vec::new();
             for p in 0..x.len() as u32 {
                 for (t, tri) in model.triangles.iter().enumerate() {
@@ -1361,7 +1353,16 @@ mod tests {
                     let w = closest_on_triangle(x[p as usize], a, b, c);
                     let q = a * w[0] + b * w[1] + c * w[2];
                     if (x[p as usize] - q).length() < reach {
-                        near.push((0, p, t as u32));
+                        let t = t as u32;
+                        near.push(
+                            Pair::VertexFace {
+                                p,
+                                t,
+                                side: 1.0,
+                                over: false,
+                            }
+                            .key(),
+                        );
                     }
                 }
             }
@@ -1376,7 +1377,16 @@ mod tests {
                     let [p, q, r, t] = [a0, a1, b0, b1].map(|i| x[i as usize]);
                     let (sa, tb) = closest_segment_segment(p, q, r, t);
                     if (r.lerp(t, tb) - p.lerp(q, sa)).length() < reach {
-                        near.push((1, e as u32, f as u32));
+                        let (a, b, reference) = (e as u32, f as u32, DVec3::ZERO);
+                        near.push(
+                            Pair::EdgeEdge {
+                                a,
+                                b,
+                                reference,
+                                over: false,
+                            }
+                            .key(),
+                        );
                     }
                 }
             }
@@ -1384,7 +1394,7 @@ mod tests {
             let missing: Vec<_> = near.iter().filter(|k| !found.contains(k)).collect();
             assert!(
                 missing.is_empty(),
-                "{name}: missed {} of {}: {:?}",
+                "{name}: missed {} of {} (keys in hex): {:x?}",
                 missing.len(),
                 near.len(),
                 &missing[..missing.len().min(5)]

@@ -145,10 +145,7 @@ impl SurfaceBvh {
             return;
         }
         let tris = &mut self.order[start..end];
-        let one_piece = tris
-            .iter()
-            .all(|&t| piece_of[t as usize] == piece_of[tris[0] as usize]);
-        let mid = if one_piece {
+        let mid = if one_piece(tris, piece_of) {
             // Median of the rest centroids along the longer side.
             let (lo, hi) = tris.iter().fold(
                 (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
@@ -183,12 +180,19 @@ impl SurfaceBvh {
     /// it is one such boundary.
     fn find_loops(&mut self, piece_of: &[u32]) {
         let n = self.nodes.len();
+        // Each oriented edge's triangle, by its third corner (a boundary
+        // walk only asks for edges of the patch it walks round).
+        let next: HashMap<[u32; 2], u32> = self
+            .corners
+            .iter()
+            .flat_map(|&[a, b, c]| [([a, b], c), ([b, c], a), ([c, a], b)])
+            .collect();
         let mut boundary: Vec<Vec<[u32; 2]>> = vec![Vec::new(); n];
         let mut kept: Vec<Vec<u32>> = vec![Vec::new(); n];
         for i in (0..n).rev() {
             let node = self.nodes[i];
             let edges: Vec<[u32; 2]> = if node.right == 0 {
-                self.triangles(i as u32)
+                self.node_triangles(i as u32)
                     .iter()
                     .flat_map(|&t| {
                         let [a, b, c] = self.corners[t as usize];
@@ -206,18 +210,7 @@ impl SurfaceBvh {
                 .into_iter()
                 .filter(|&[a, b]| !set.contains(&[b, a]))
                 .collect();
-            let tris = self.triangles(i as u32);
-            let one_piece = tris
-                .iter()
-                .all(|&t| piece_of[t as usize] == piece_of[tris[0] as usize]);
-            if node.count >= MIN_CULLED && one_piece {
-                let next: HashMap<[u32; 2], u32> = tris
-                    .iter()
-                    .flat_map(|&t| {
-                        let [a, b, c] = self.corners[t as usize];
-                        [([a, b], c), ([b, c], a), ([c, a], b)]
-                    })
-                    .collect();
+            if node.count >= MIN_CULLED && one_piece(self.node_triangles(i as u32), piece_of) {
                 kept[i] = boundary_walk(&open, &next).unwrap_or_default();
             }
             boundary[i] = open;
@@ -233,7 +226,8 @@ impl SurfaceBvh {
         self.nodes[i as usize].right == 0
     }
 
-    fn triangles(&self, i: u32) -> &[u32] {
+    /// The triangles of node `i`.
+    pub fn node_triangles(&self, i: u32) -> &[u32] {
         let n = &self.nodes[i as usize];
         &self.order[n.start as usize..(n.start + n.count) as usize]
     }
@@ -244,8 +238,9 @@ impl SurfaceBvh {
     }
 
     /// Refits the node boxes to the triangles' `boxes` and, with `normals`
-    /// (per triangle, [`normal_blend`] of the step), the normal cones; with `marks` (per triangle)
-    /// only pairs with a marked triangle are to be searched.
+    /// (per triangle, [`normal_blend`] of the step), the normal cones; with
+    /// `marks` (per triangle) only pairs with a marked triangle are to be
+    /// searched.
     pub fn refit(
         &self,
         boxes: &[Aabb],
@@ -263,7 +258,7 @@ impl SurfaceBvh {
         for i in (0..n).rev() {
             let node = self.nodes[i];
             if node.right == 0 {
-                let tris = self.triangles(i as u32);
+                let tris = self.node_triangles(i as u32);
                 out.boxes[i] = tris
                     .iter()
                     .fold(Aabb::EMPTY, |b, &t| b.union(&boxes[t as usize]));
@@ -300,7 +295,7 @@ impl SurfaceBvh {
     /// the step `x0 → x1` (its cone found afresh from its triangles).
     pub fn still_culled(&self, i: u32, x0: &[DVec3], x1: &[DVec3]) -> bool {
         let normals: Vec<DVec3> = self
-            .triangles(i)
+            .node_triangles(i)
             .iter()
             .flat_map(|&t| normal_blend(&self.corners[t as usize], x0, x1))
             .collect();
@@ -309,14 +304,9 @@ impl SurfaceBvh {
 
     /// The particles of node `i`'s triangles, with repeats.
     pub fn node_particles(&self, i: u32) -> impl Iterator<Item = u32> + '_ {
-        self.triangles(i)
+        self.node_triangles(i)
             .iter()
             .flat_map(|&t| self.corners[t as usize])
-    }
-
-    /// The triangles of node `i`.
-    pub fn node_triangles(&self, i: u32) -> &[u32] {
-        self.triangles(i)
     }
 
     /// Calls `emit(t, u, out)` for every pair of triangles whose boxes
@@ -417,7 +407,7 @@ impl<T, F: Fn(u32, u32, &mut Vec<T>)> Walk<'_, T, F> {
     fn within(&mut self, i: u32) {
         let bvh = self.bvh;
         if bvh.is_leaf(i) {
-            let tris = bvh.triangles(i);
+            let tris = bvh.node_triangles(i);
             for (k, &t) in tris.iter().enumerate() {
                 for &u in &tris[k + 1..] {
                     self.take(t, u);
@@ -454,11 +444,11 @@ impl<T, F: Fn(u32, u32, &mut Vec<T>)> Walk<'_, T, F> {
         }
         let (li, lj) = (bvh.is_leaf(i), bvh.is_leaf(j));
         if li && lj {
-            for &t in bvh.triangles(i) {
+            for &t in bvh.node_triangles(i) {
                 if !self.boxes[t as usize].overlaps(&refit.boxes[j as usize]) {
                     continue;
                 }
-                for &u in bvh.triangles(j) {
+                for &u in bvh.node_triangles(j) {
                     self.take(t, u);
                 }
             }
@@ -475,6 +465,12 @@ impl<T, F: Fn(u32, u32, &mut Vec<T>)> Walk<'_, T, F> {
             self.between(i, r);
         }
     }
+}
+
+/// Whether the triangles are all of one piece.
+fn one_piece(tris: &[u32], piece_of: &[u32]) -> bool {
+    tris.iter()
+        .all(|&t| piece_of[t as usize] == piece_of[tris[0] as usize])
 }
 
 /// A triangle's normal during a step whose corners move linearly from `x0`
@@ -542,7 +538,7 @@ const END: u32 = u32::MAX;
 /// [`END`]: at a particle where the patch's triangles meet in more than one
 /// fan, a walk goes on from the edge into a fan along the edge out of the
 /// same fan (found by turning through the fan's triangles; `next`: for each
-/// oriented edge of the patch, the third corner of its triangle), so each
+/// oriented edge of the mesh, the third corner of its triangle), so each
 /// fan is a corner of one walk. `None` unless the walks all hang together
 /// through shared particles (a patch of one piece touching itself at
 /// corners, not one with a hole or in parts).
