@@ -88,9 +88,10 @@ fn killed_run_resumes_to_the_same_bits_as_an_uninterrupted_one() {
     std::thread::sleep(Duration::from_millis(random_delay_ms(400)));
     child.kill().unwrap(); // SIGKILL
     let status = child.wait().unwrap();
-    if status.success() {
-        // It finished before the kill: nothing to resume; try again slower
-        // machines would not need. The hash must still match.
+    // It finished before the kill landed (its results written, the
+    // checkpoint then removed, the process not yet gone): nothing to
+    // resume. The hash must still match.
+    if status.success() || !out.join("checkpoint.bin").exists() {
         assert_eq!(report_field(&out, "state_hash"), expected);
         return;
     }

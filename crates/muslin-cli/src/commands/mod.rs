@@ -103,11 +103,13 @@ pub fn simulate(
     let interrupted = resume::interrupted() && sim.blow_up.is_none();
     if interrupted {
         save(&sim, &frames)?;
-    } else if checkpoint_path.exists() {
-        // Finished: nothing left to resume.
-        let _ = std::fs::remove_file(&checkpoint_path);
     }
     let (report, outputs) = output::write_results(&common.out, scene, &sim, frames)?;
+    if !interrupted && checkpoint_path.exists() {
+        // Finished and written: nothing left to resume. (Removed only now: a
+        // run killed while writing its results resumes from the checkpoint.)
+        let _ = std::fs::remove_file(&checkpoint_path);
+    }
     if interrupted {
         return Err(CliError {
             message: format!(
