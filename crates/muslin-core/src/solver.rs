@@ -75,8 +75,12 @@ pub struct Scratch {
     /// Per particle, a lower bound of its distance to every object face
     /// beyond the thickness [m], shrunk by each step's travel; the search is
     /// skipped while it exceeds the travel. A cache: any value ≤ the truth
-    /// (0 included) gives the same result.
+    /// (0 included) gives the same result. It holds for the position in
+    /// `safe_at` only: a particle found anywhere else at a step's start
+    /// (corrected, pushed by the cloth stage, the state rolled back when an
+    /// implicit step is split, set from Python) is searched.
     safe: Vec<f64>,
+    safe_at: Vec<DVec3>,
     cloth: ClothScratch,
     /// Per particle, in contact with an object at the step's start (for
     /// self-collision).
@@ -235,16 +239,6 @@ pub fn step(
             &mut scratch.cloth,
             &mut r,
         );
-        // Moved particles: the distance cache no longer holds for them.
-        for (safe, moved) in scratch
-            .safe
-            .iter_mut()
-            .zip(scratch.cloth.moved(&state.positions))
-        {
-            if moved {
-                *safe = 0.0;
-            }
-        }
         report.cloth_contacts = r.contacts;
         report.cloth_held = r.held;
         report.stages[4] = t.elapsed().as_secs_f64();
@@ -323,24 +317,30 @@ fn collide(
     // Detection: the hits of this step's trajectories.
     let hits = &mut scratch.hits;
     scratch.safe.resize(n, 0.0);
+    scratch.safe_at.resize(n, DVec3::NAN);
     hits.par_iter_mut()
         .zip(state.positions.par_iter_mut())
         .zip(state.contacts.par_iter())
         .zip(scratch.safe.par_iter_mut())
+        .zip(scratch.safe_at.par_iter_mut())
         .enumerate()
         .with_min_len(job_len(n))
-        .for_each(|(i, (((hit, x), contact), safe))| {
+        .for_each(|(i, ((((hit, x), contact), safe), safe_at))| {
             *hit = None;
             if model.inverse_mass[i] == 0.0 {
                 return;
             }
             let p0 = state.positions_prev[i];
+            if *safe_at != p0 {
+                *safe = 0.0;
+            }
             if contact.is_none() {
                 // Known to be farther than `safe` + thickness from every face
                 // at the step's start: a shorter move cannot reach one.
                 let travel = (*x - p0).length();
                 if *safe > travel {
                     *safe -= travel;
+                    *safe_at = *x;
                     return;
                 }
             }
@@ -360,6 +360,7 @@ fn collide(
             } else {
                 0.0
             };
+            *safe_at = *x;
         });
     let t3 = Instant::now();
     report.stages[2] = (t3 - t2).as_secs_f64();

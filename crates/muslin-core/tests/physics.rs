@@ -345,6 +345,43 @@ fn regression_particle_pushed_out_of_one_face_stays_in_a_neighbours_layer() {
     }
 }
 
+/// Symptom: at the end of a GarmentCodeData sample's sewing run (without
+/// self-collision) two particles of a closed back seam lay 1–3 mm inside
+/// mean_all, and with them through it. Cause: the detection skips a
+/// particle whose cached clearance exceeds its travel, and the cache was
+/// kept when the particle was put elsewhere than where the cache had seen
+/// it: an implicit step split in halves starts again from the step's start,
+/// and Python's `set_positions` moves particles. Expectation: a cloth put a
+/// few millimetres above the sphere after a step far from it, falling
+/// through the surface within its next step, is stopped on it.
+#[test]
+fn regression_particle_moved_after_a_step_far_from_the_sphere_does_not_pass_into_it() {
+    let sphere = shapes::uv_sphere(0.25, 48, 33);
+    let model = ModelBuilder::new(Fabric::default())
+        .piece(square(0.1, 0.025, DVec3::new(0.0, 1.0, 0.0)))
+        .object("sphere", sphere)
+        .build()
+        .unwrap();
+    let mut sim = Simulation::new(model, 0.01);
+    sim.step();
+    // Far above the sphere: the clearance cached is about 0.75 m.
+    for x in sim.state.positions.iter_mut() {
+        x.y = 0.255;
+    }
+    sim.state.positions_prev.clone_from(&sim.state.positions);
+    sim.state.velocities.fill(DVec3::new(0.0, -2.0, 0.0)); // 2 cm a step
+    sim.step();
+    assert_eq!(sim.penetrations(), 0, "the cloth fell into the sphere");
+    let thickness = sim.model.fabric.thickness;
+    for (i, &p) in sim.state.positions.iter().enumerate() {
+        let d = nearest_distance(&sim, p);
+        assert!(
+            d >= 0.999 * thickness,
+            "particle {i} is {d} m from the sphere"
+        );
+    }
+}
+
 /// A 0.4 m edge sewn to a 0.2 m one (a gather 2:1, as the sleeve caps of
 /// GarmentCodeData samples are) closes, the longer edge eased in. With
 /// gathering off and the open pull unbounded it closes too (bounded at
