@@ -383,6 +383,9 @@ enum Pair {
 #[derive(Clone, Debug, Default)]
 pub struct ClothScratch {
     refit: Refit,
+    /// Per particle, its box over the step (`x0 ∪ x1`) and its travel [m].
+    particle_boxes: Vec<Aabb>,
+    travels: Vec<f64>,
     triangle_boxes: Vec<Aabb>,
     /// Per triangle, its normals over the step ([`normal_blend`]).
     normals: Vec<[DVec3; 3]>,
@@ -835,20 +838,27 @@ fn find_pairs(
     // then also hold for end positions moved by up to `margin`.
     let h = cloth.thickness + margin;
     let keep = cloth.thickness + 2.0 * margin;
-    let travel = |i: u32| (x1[i as usize] - x0[i as usize]).length();
-    let swept_triangle = |t: &[u32; 3]| {
-        let mut b = Aabb::EMPTY;
-        for &i in t {
-            b.grow(x0[i as usize]);
-            b.grow(x1[i as usize]);
-        }
-        b.inflated(h)
+    x0.par_iter()
+        .zip(x1.par_iter())
+        .with_min_len(4096)
+        .map(|(&a, &b)| Aabb::from_points([a, b]))
+        .collect_into_vec(&mut scratch.particle_boxes);
+    x0.par_iter()
+        .zip(x1.par_iter())
+        .with_min_len(4096)
+        .map(|(&a, &b)| (b - a).length())
+        .collect_into_vec(&mut scratch.travels);
+    let (particle_boxes, travels) = (&scratch.particle_boxes, &scratch.travels);
+    let travel = |i: u32| travels[i as usize];
+    let swept = |ids: &[u32]| {
+        ids.iter()
+            .fold(Aabb::EMPTY, |b, &i| b.union(&particle_boxes[i as usize]))
     };
     model
         .triangles
         .par_iter()
         .with_min_len(4096)
-        .map(swept_triangle)
+        .map(|t| swept(t).inflated(h))
         .collect_into_vec(&mut scratch.triangle_boxes);
     model
         .triangles
@@ -867,14 +877,6 @@ fn find_pairs(
     let open = &scratch.open_bands;
     let banded = open.iter().any(|&o| o);
     let fixed = |ids: [u32; 4]| ids.iter().all(|&i| model.inverse_mass[i as usize] == 0.0);
-    let swept = |ids: &[u32]| {
-        let mut b = Aabb::EMPTY;
-        for &i in ids {
-            b.grow(x0[i as usize]);
-            b.grow(x1[i as usize]);
-        }
-        b
-    };
     let vertex_face = |p: u32, t: u32, out: &mut Vec<Pair>| {
         let tri = model.triangles[t as usize];
         if !swept(&[p]).inflated(h).overlaps(&boxes[t as usize])
