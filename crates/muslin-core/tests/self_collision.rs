@@ -89,16 +89,14 @@ fn stack_on_box() -> Simulation {
     simulate(pieces, bx, true, 1.0 / 100.0, 2.0)
 }
 
-/// Fails since the plate bending energy: one particle ends inside the box
-/// (`penetrations` 1; the cloth is intersection-free). The object
-/// fail-safe in `solver::collide` (a particle near a closed object that
-/// ends inside it stays at its start) does not catch it; where it gets in
-/// is not found yet. The result flips with details far from the contact
-/// (0 → 1 between two versions of the corner stencils, with the same
-/// solver), as an earlier finding said of a 1e-14 change of the mass term.
-/// An open finding of the self-collision issue.
+/// No cloth through cloth, nothing inside the box, the top layer over the
+/// bottom one. It failed for a while (one particle ending inside the box,
+/// the result flipping with details far from the contact) and was ignored;
+/// it passes again at 959a335 and after the clearance cache was made to
+/// hold only for the position it was computed at (a particle put back at
+/// its start kept the cache of where it had got to, and was then not
+/// searched: one way in that the object fail-safe does not catch).
 #[test]
-#[ignore = "fails: one particle ends inside the box since the plate bending energy (not found yet; see the doc comment)"]
 fn two_stacked_cloths_on_a_box_keep_their_order() {
     let sim = stack_on_box();
     let r = sim.report();
