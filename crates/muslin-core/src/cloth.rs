@@ -401,13 +401,6 @@ pub struct ClothScratch {
     pub open_bands: Vec<bool>,
 }
 
-impl ClothScratch {
-    /// Per particle, whether the last [`push`] or [`fail_safe`] moved it.
-    pub fn moved<'a>(&'a self, x: &'a [DVec3]) -> impl Iterator<Item = bool> + 'a {
-        self.before.iter().zip(x).map(|(b, x)| b != x)
-    }
-}
-
 impl Pair {
     /// The pair's features, as a sort key: vertex–triangle pairs by
     /// particle then triangle, then edge–edge pairs by their edges.
@@ -706,16 +699,15 @@ pub fn fail_safe(
     // by more than the margin: the pairs of the triangles around such
     // particles are found again and added (a pair found before that no
     // longer comes near cannot cross, so keeping it changes nothing).
-    let far: Vec<bool> = x
+    // The patches the search culled hold for the motion it saw; one whose
+    // particles a push moved at all is tested again for the motion as it
+    // now is, and searched if it fails.
+    let (far, pushed): (Vec<bool>, Vec<bool>) = x
         .par_iter()
         .zip(scratch.before.par_iter())
         .with_min_len(4096)
-        .map(|(x, b)| (*x - *b).length() > margin(cloth))
-        .collect();
-    // The patches the search culled hold for the motion it saw; one whose
-    // particles a push moved is tested again for the motion as it now is,
-    // and searched if it fails.
-    let pushed: Vec<bool> = scratch.moved(x).collect();
+        .map(|(x, b)| ((*x - *b).length() > margin(cloth), x != b))
+        .unzip();
     let touched: Vec<u32> = scratch
         .culled
         .iter()
@@ -841,13 +833,8 @@ fn find_pairs(
     x0.par_iter()
         .zip(x1.par_iter())
         .with_min_len(4096)
-        .map(|(&a, &b)| Aabb::from_points([a, b]))
-        .collect_into_vec(&mut scratch.particle_boxes);
-    x0.par_iter()
-        .zip(x1.par_iter())
-        .with_min_len(4096)
-        .map(|(&a, &b)| (b - a).length())
-        .collect_into_vec(&mut scratch.travels);
+        .map(|(&a, &b)| (Aabb::from_points([a, b]), (b - a).length()))
+        .unzip_into_vecs(&mut scratch.particle_boxes, &mut scratch.travels);
     let (particle_boxes, travels) = (&scratch.particle_boxes, &scratch.travels);
     let travel = |i: u32| travels[i as usize];
     let swept = |ids: &[u32]| {
@@ -858,14 +845,8 @@ fn find_pairs(
         .triangles
         .par_iter()
         .with_min_len(4096)
-        .map(|t| swept(t).inflated(h))
-        .collect_into_vec(&mut scratch.triangle_boxes);
-    model
-        .triangles
-        .par_iter()
-        .with_min_len(4096)
-        .map(|t| normal_blend(t, x0, x1))
-        .collect_into_vec(&mut scratch.normals);
+        .map(|t| (swept(t).inflated(h), normal_blend(t, x0, x1)))
+        .unzip_into_vecs(&mut scratch.triangle_boxes, &mut scratch.normals);
     cloth.bvh.refit(
         &scratch.triangle_boxes,
         Some(&scratch.normals),
