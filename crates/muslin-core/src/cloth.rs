@@ -712,14 +712,19 @@ pub fn fail_safe(
         .culled
         .iter()
         .copied()
-        .filter(|&i| cloth.bvh.node_particles(i).any(|p| pushed[p as usize]))
+        .filter(|&i| {
+            cloth
+                .bvh
+                .node_particles(i, &model.triangles)
+                .any(|p| pushed[p as usize])
+        })
         .collect();
     let mut failed: Vec<u32> = Vec::new();
     if !touched.is_empty() {
         let x: &[DVec3] = x;
         failed = touched
             .into_par_iter()
-            .filter(|&i| !cloth.bvh.still_culled(i, x0, x))
+            .filter(|&i| !cloth.bvh.still_culled(i, &model.triangles, x0, x))
             .collect();
     }
     if far.iter().any(|&f| f) || !failed.is_empty() {

@@ -63,8 +63,6 @@ pub struct SurfaceBvh {
     nodes: Vec<Node>,
     /// Triangle indices in leaf order.
     order: Vec<u32>,
-    /// Triangle corners (particle indices).
-    corners: Vec<[u32; 3]>,
     /// Per node of one piece with at least [`MIN_CULLED`] triangles, its
     /// boundary as closed walks of particles ([`boundary_walk`]; empty when
     /// it is not one such boundary): `loops[loop_starts[i]..loop_starts[i +
@@ -123,14 +121,13 @@ impl SurfaceBvh {
         let mut bvh = SurfaceBvh {
             nodes: Vec::with_capacity(2 * nt.div_ceil(LEAF)),
             order: (0..nt as u32).collect(),
-            corners: model.triangles.clone(),
             loop_starts: Vec::new(),
             loops: Vec::new(),
         };
         if nt > 0 {
             bvh.build(0, nt, &centroid, &piece_of);
         }
-        bvh.find_loops(&piece_of);
+        bvh.find_loops(&model.triangles, &piece_of);
         bvh
     }
 
@@ -178,12 +175,11 @@ impl SurfaceBvh {
     /// Each node's boundary (its oriented edges whose reverse is not in
     /// it), children before parents; kept as walks ([`boundary_walk`]) where
     /// it is one such boundary.
-    fn find_loops(&mut self, piece_of: &[u32]) {
+    fn find_loops(&mut self, triangles: &[[u32; 3]], piece_of: &[u32]) {
         let n = self.nodes.len();
         // Each oriented edge's triangle, by its third corner (a boundary
         // walk only asks for edges of the patch it walks round).
-        let next: HashMap<[u32; 2], u32> = self
-            .corners
+        let next: HashMap<[u32; 2], u32> = triangles
             .iter()
             .flat_map(|&[a, b, c]| [([a, b], c), ([b, c], a), ([c, a], b)])
             .collect();
@@ -195,7 +191,7 @@ impl SurfaceBvh {
                 self.node_triangles(i as u32)
                     .iter()
                     .flat_map(|&t| {
-                        let [a, b, c] = self.corners[t as usize];
+                        let [a, b, c] = triangles[t as usize];
                         [[a, b], [b, c], [c, a]]
                     })
                     .collect()
@@ -292,21 +288,27 @@ impl SurfaceBvh {
     }
 
     /// Whether node `i`, culled for some motion, may still be culled for
-    /// the step `x0 → x1` (its cone found afresh from its triangles).
-    pub fn still_culled(&self, i: u32, x0: &[DVec3], x1: &[DVec3]) -> bool {
+    /// the step `x0 → x1` (its cone found afresh from its triangles, the
+    /// model's `triangles`).
+    pub fn still_culled(&self, i: u32, triangles: &[[u32; 3]], x0: &[DVec3], x1: &[DVec3]) -> bool {
         let normals: Vec<DVec3> = self
             .node_triangles(i)
             .iter()
-            .flat_map(|&t| normal_blend(&self.corners[t as usize], x0, x1))
+            .flat_map(|&t| normal_blend(&triangles[t as usize], x0, x1))
             .collect();
         self.culled(i, cone_of(normals.iter().copied()), &Motion { x0, x1 })
     }
 
-    /// The particles of node `i`'s triangles, with repeats.
-    pub fn node_particles(&self, i: u32) -> impl Iterator<Item = u32> + '_ {
+    /// The particles of node `i`'s triangles (of the model's `triangles`),
+    /// with repeats.
+    pub fn node_particles<'a>(
+        &'a self,
+        i: u32,
+        triangles: &'a [[u32; 3]],
+    ) -> impl Iterator<Item = u32> + 'a {
         self.node_triangles(i)
             .iter()
-            .flat_map(|&t| self.corners[t as usize])
+            .flat_map(move |&t| triangles[t as usize])
     }
 
     /// Calls `emit(t, u, out)` for every pair of triangles whose boxes
