@@ -82,23 +82,28 @@ fn sample(name: &str) -> String {
 /// (self-collision off): trousers on two fitted waistbands, a pencil skirt,
 /// godet skirts on a straight and on a fitted waistband, two circle skirts
 /// on waistbands whose back panels GarmentCode places cutting into the body
-/// (moved out at build: `Model::pushed_out`), a fitted shirt, a fitted
-/// shirt over a fitted waistband and an asymmetric circle skirt, and a
-/// shirt over a godet skirt. The waists (`lower_interface`) are held while
-/// sewing; the shirts stay on the shoulders since the open seams pull hard
-/// enough to move whole panels (`Sewing::pull_strain`), closing at
-/// `Sewing::closing_speed`. Of the 30 samples here 12 pass (one more,
-/// rand_3K71N2J4TJ, is left out for time) and the others do not yet
-/// (docs/benchmarks.md, "Sewing at a closing speed"): most shirts end with
-/// their top 1–9 cm under the shoulder mark, long skirts hang below the
-/// soles, two skirts slide off the hips once the waist is let go.
+/// (moved out at build: `Model::pushed_out`), a fitted shirt, and a fitted
+/// shirt over a fitted waistband and an asymmetric circle skirt. The waists
+/// (`lower_interface`) are held while sewing; the shirts stay on the
+/// shoulders since the open seams pull hard enough to move whole panels
+/// (`Sewing::pull_strain`), closing at `Sewing::closing_speed`. Of the 30
+/// samples here 11 pass (one more, rand_3K71N2J4TJ, is left out for time)
+/// and the others do not yet (docs/benchmarks.md, "Sewing at a closing
+/// speed"): most shirts end with their top 1–9 cm under the shoulder mark,
+/// long skirts hang below the soles, two skirts slide off the hips once the
+/// waist is let go. Each of these passes at 1.95, 2 and 2.05 cm, with both
+/// the assembled and the matrix-free implicit product's rounding
+/// (docs/benchmarks.md, "Sew tests over an ensemble"), so the list does not
+/// sit on one trajectory. rand_4DFJ1G28K5, a shirt over a godet skirt, was
+/// on it and is not: its shirt slides 11–13 cm from where it is placed,
+/// ending with its top at 1.351–1.383 m over those six runs against the
+/// 1.38 asked, and passed at exactly 2 cm with one rounding.
 #[test]
 fn garmentcodedata_samples_assemble_on_mean_all() {
     for (name, min_top) in [
         ("rand_14JTBA2OBL", 1.0),
         ("rand_3VVEOIHDZD", 1.38),
         ("rand_3W3DXKRE0V", 1.0),
-        ("rand_4DFJ1G28K5", 1.38),
         ("rand_4XCU32VYML", 1.0),
         ("rand_6YR5QJ6KOY", 1.0),
         ("rand_7W3LZED1C2", 1.0),
