@@ -411,9 +411,18 @@ fn collide(
                 }
             }
             if !resolved {
-                // Still colliding after the corrections: stay where the step
-                // started, which was outside every object.
-                *x = p0;
+                // Still colliding after the corrections (pushed out of one
+                // face into the next, in a concave corner): the thickness
+                // outside the surface point nearest the trajectory's end, if
+                // that is outside every object; else where the step started,
+                // which was.
+                match out_of_corner(model, hit.contact.object, p0, end) {
+                    Some((out, c)) => {
+                        *x = out;
+                        *contact = Some(c);
+                    }
+                    None => *x = p0,
+                }
             }
             // Velocity from the corrected position (leapfrog), without its
             // part into the face.
@@ -514,6 +523,28 @@ fn corrected_position(model: &Model, hit: &ObjectHit, end: DVec3) -> DVec3 {
     point + direction * th
 }
 
+/// Where a particle whose corrections did not converge goes
+/// ([`MAX_CORRECTIONS`]): the thickness off the face of `object` nearest to
+/// the trajectory's end `end`, on the side the step started `p0`, and that
+/// contact; none when that point is inside an object (or no face is near).
+/// Put back at its start instead, as before, a particle pressed into a
+/// crease of the body (the GarmentCode hoody's neck) was put back each step
+/// with no velocity while its neighbours moved on, and thrown again: the
+/// garment did not settle (docs/benchmarks.md, "Out of a crease").
+fn out_of_corner(model: &Model, object: u32, p0: DVec3, end: DVec3) -> Option<(DVec3, Contact)> {
+    let thickness = model.fabric.thickness;
+    let o = &model.objects[object as usize];
+    let (face, q) = o.nearest_face_within(end, (end - p0).length() + 2.0 * thickness)?;
+    let f = &o.faces[face as usize];
+    let side = if f.plane_distance(p0) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    let out = q + f.normal * (side * thickness);
+    (!model.inside_an_object(out)).then_some((out, Contact { object, face, side }))
+}
+
 /// The earliest hit of trajectory `p0 → p1` over all objects, and a lower
 /// bound of the distance from `p1` to every object face when there is none.
 fn detect_all(
@@ -535,4 +566,49 @@ fn detect_all(
         }
     }
     (best, if best.is_some() { 0.0 } else { clearance })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{shapes, Contour, Fabric, ModelBuilder, Piece, Placement};
+
+    /// A unit box centred at the origin (its top face at y = 0.5), `more`
+    /// objects beside it, and a small cloth far from both.
+    fn box_model(more: &[(DVec3, DVec3)]) -> Model {
+        let mut piece = Piece::new("cloth", Contour::rectangle(0.1, 0.1), 0.05);
+        piece.placement = Placement::horizontal(DVec3::new(3.0, 0.0, 0.0));
+        let mut b = ModelBuilder::new(Fabric::default())
+            .piece(piece)
+            .object("box", shapes::box_mesh(DVec3::ONE, DVec3::ZERO));
+        for (i, &(size, centre)) in more.iter().enumerate() {
+            b = b.object(format!("more{i}"), shapes::box_mesh(size, centre));
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn a_particle_whose_corrections_fail_goes_the_thickness_out_of_the_nearest_face() {
+        let model = box_model(&[]);
+        let th = model.fabric.thickness;
+        let p0 = DVec3::new(0.1, 0.6, 0.05);
+        let end = DVec3::new(0.2, 0.45, 0.05); // 5 cm into the box, under its top
+        let (out, contact) = out_of_corner(&model, 0, p0, end).unwrap();
+        assert!(
+            (out - DVec3::new(0.2, 0.5 + th, 0.05)).length() < 1e-12,
+            "{out}"
+        );
+        let face = &model.objects[0].faces[contact.face as usize];
+        assert!((face.normal * contact.side - DVec3::Y).length() < 1e-12);
+        assert!(!model.inside_an_object(out));
+    }
+
+    #[test]
+    fn a_particle_whose_way_out_is_inside_another_object_has_none() {
+        // A second box on the first, 0.1 mm above its top: the point the
+        // thickness (2 mm) out of the top is in it.
+        let model = box_model(&[(DVec3::new(1.0, 0.1, 1.0), DVec3::new(0.0, 0.5501, 0.0))]);
+        let (p0, end) = (DVec3::new(0.1, 0.7, 0.05), DVec3::new(0.2, 0.45, 0.05));
+        assert_eq!(out_of_corner(&model, 0, p0, end), None);
+    }
 }

@@ -273,16 +273,22 @@ impl CollisionObject {
 
     /// The nearest point of the object's faces within `radius` [m] of `p`.
     pub fn closest_within(&self, p: DVec3, radius: f64) -> Option<DVec3> {
-        let mut best: Option<(f64, DVec3)> = None;
+        self.nearest_face_within(p, radius).map(|(_, q)| q)
+    }
+
+    /// The face nearest to `p` within `radius` [m], and its point nearest
+    /// to `p` (the first found among equally near ones).
+    pub fn nearest_face_within(&self, p: DVec3, radius: f64) -> Option<(u32, DVec3)> {
+        let mut best: Option<(f64, u32, DVec3)> = None;
         self.grid
             .for_each_face_near(&Aabb::from_points([p]).inflated(radius), |f| {
                 let q = self.faces[f as usize].closest_point(p);
                 let d = (q - p).length();
                 if d <= radius && best.is_none_or(|b| d < b.0) {
-                    best = Some((d, q));
+                    best = Some((d, f, q));
                 }
             });
-        best.map(|b| b.1)
+        best.map(|b| (b.1, b.2))
     }
 
     /// The nearest point of the object's faces to `p`, searched within each
