@@ -15,10 +15,13 @@
 //!   deformation-gradient columns `(w_u, w_v)`, made positive semi-definite
 //!   the usual way (the compressive geometric stiffness of a condition
 //!   below its rest value and the `(w_u·w_v) I` term of shear dropped); the
-//!   dashpots give `D` with the same structure. Stored as three 3×3 blocks
-//!   per triangle and applied element by element: no global matrix.
+//!   dashpots give `D` with the same structure. Assembled each step into
+//!   one 3×3 block per particle and mesh neighbour ([`Pattern`]).
 //! * Bending: the second-derivative energy is quadratic, its Hessian
-//!   `Σ_k w wᵀ ⊗ I` is exact and constant, applied through the stencils.
+//!   `H = Σ_k w wᵀ ⊗ I` is exact and constant: summed once per model, its
+//!   one-ring entries join the membrane blocks and its second ring stays a
+//!   scalar sparse matrix (stencils across a seam, which act once it is
+//!   joined, are applied through their curvatures).
 //! * Seams: each pair's spring stiffness `k` ([`crate::seam::Seams::pair_force`])
 //!   enters as `[k −k; −k k] ⊗ I`, a routed pair's pull toward its meeting
 //!   point (held fixed in the step) as `[l l; l l] ⊗ I`.
@@ -41,7 +44,7 @@
 use crate::fabric::Friction;
 use crate::forces::Surroundings;
 
-use crate::model::Model;
+use crate::model::{Membrane, Model};
 use crate::seam::PairForce;
 use crate::state::{deterministic_sum, State};
 use glam::{DMat3, DVec3};
@@ -114,10 +117,15 @@ impl Filter {
 /// Workspace of the implicit step: holds no state, can be freed at any time.
 #[derive(Clone, Debug, Default)]
 pub struct ImplicitScratch {
-    /// Per triangle, `area × (h D + h² K)` in low-rank form.
-    blocks: Vec<Element>,
-    /// Per triangle corner: its diagonal block, and `−h² K v₀` [N·s].
-    corner_diagonal: Vec<DMat3>,
+    /// The system's sparsity, built on the first step ([`Pattern`]).
+    pattern: Option<Pattern>,
+    /// Per triangle, `area × (h D + h² K)`'s blocks `(C_uu, C_uv, C_vv)`
+    /// over its deformation-gradient columns ([`Element`]).
+    elements: Vec<[DMat3; 3]>,
+    /// `h D + h² K` of the membranes and bending within the one-ring, one
+    /// 3×3 block per slot of [`Pattern::columns`].
+    system: Vec<DMat3>,
+    /// Per triangle corner: `−h² K v₀` [N·s].
     corner_rhs: Vec<DVec3>,
     /// Per particle: inverse diagonal block, constraint.
     preconditioner: Vec<DMat3>,
@@ -130,11 +138,164 @@ pub struct ImplicitScratch {
     q: Vec<DVec3>,
     /// Per seam pair, its force's stiffness ([`crate::seam::PairForce`]).
     seam_stiffness: Vec<PairForce>,
-    /// Product workspace: per corner, per bending stencil.
-    corners: Vec<DVec3>,
+    /// Product workspace: the curvature of each seam bending stencil.
     curvature: Vec<DVec3>,
     /// The seams' joining times of the step (seam stencils act once joined).
     joined: Vec<Option<f64>>,
+}
+
+/// The sparsity of the step's system, fixed by the mesh (built once per
+/// model): per particle, the columns of its membrane blocks (itself and its
+/// mesh neighbours), where each triangle's blocks go, and the bending
+/// Hessian `H = Σ_k w_k w_kᵀ` (⊗ I) of the stencils that always act, whose
+/// rows reach two rings. A product is then one pass over the particles,
+/// each gathering its row; summed element by element instead (triangle
+/// corners, then stencil curvatures, then a gather) it took three passes
+/// and 1.4 times as long on the peers' sphere (docs/benchmarks.md).
+#[derive(Clone, Debug, Default)]
+struct Pattern {
+    /// Row i's slots `row_starts[i]..row_starts[i + 1]` of `columns`.
+    row_starts: Vec<u32>,
+    columns: Vec<u32>,
+    /// Each slot's contributions `slot_parts[slot_starts[k]..slot_starts[k
+    /// + 1]]`: (triangle corner 3t + k, corner l), block (k, l) of t.
+    slot_starts: Vec<u32>,
+    slot_parts: Vec<(u32, u32)>,
+    /// H [N·m]: the entries within a membrane slot, per slot, and the
+    /// others, row i's `bend_starts[i]..bend_starts[i + 1]` of
+    /// `bend_columns`, `bend_values`.
+    slot_bend: Vec<f64>,
+    bend_starts: Vec<u32>,
+    bend_columns: Vec<u32>,
+    bend_values: Vec<f64>,
+    /// Per particle, its entries (stencil − seam_first, weight) in the seam
+    /// stencils, which act once their seam is joined.
+    seam_bend_starts: Vec<u32>,
+    seam_bends: Vec<(u32, f64)>,
+}
+
+impl Pattern {
+    fn new(model: &Model) -> Pattern {
+        let n = model.particle_count();
+        let g = &model.gather;
+        let mut p = Pattern {
+            row_starts: vec![0],
+            slot_starts: vec![0],
+            bend_starts: vec![0],
+            seam_bend_starts: vec![0],
+            ..Pattern::default()
+        };
+        let mut row: Vec<u32> = Vec::new();
+        let mut parts: Vec<Vec<(u32, u32)>> = Vec::new();
+        for i in 0..n {
+            let corners = &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize];
+            row.clear();
+            row.push(i as u32);
+            for &c in corners {
+                row.extend(model.membranes[c as usize / 3].vertices);
+            }
+            row.sort_unstable();
+            row.dedup();
+            parts.clear();
+            parts.resize(row.len(), Vec::new());
+            for &c in corners {
+                for (l, v) in model.membranes[c as usize / 3].vertices.iter().enumerate() {
+                    let slot = row
+                        .binary_search(v)
+                        .expect("a corner's vertex is in its row");
+                    parts[slot].push((c, l as u32));
+                }
+            }
+            for list in &parts {
+                p.slot_parts.extend_from_slice(list);
+                p.slot_starts.push(p.slot_parts.len() as u32);
+            }
+            p.columns.extend_from_slice(&row);
+            p.row_starts.push(p.columns.len() as u32);
+        }
+        // H, summed in stencil order.
+        let bending = &model.bending;
+        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        for k in 0..bending.len() {
+            if k >= bending.seam_first && k - bending.seam_first < bending.seam_of.len() {
+                continue;
+            }
+            let entries = bending.starts[k] as usize..bending.starts[k + 1] as usize;
+            for a in entries.clone() {
+                let (va, wa) = (bending.vertices[a], bending.weights[a]);
+                let row = &mut rows[va as usize];
+                for b in entries.clone() {
+                    let (vb, w) = (bending.vertices[b], wa * bending.weights[b]);
+                    match row.iter_mut().find(|e| e.0 == vb) {
+                        Some(e) => e.1 += w,
+                        None => row.push((vb, w)),
+                    }
+                }
+            }
+        }
+        // Entries in a membrane slot join its block; the rest (the second
+        // ring) stay scalar.
+        p.slot_bend = vec![0.0; p.columns.len()];
+        for (i, mut row) in rows.into_iter().enumerate() {
+            row.sort_unstable_by_key(|e| e.0);
+            let slots = p.row(i);
+            for (j, w) in row {
+                match p.columns[slots.clone()].binary_search(&j) {
+                    Ok(k) => p.slot_bend[slots.start + k] = w,
+                    Err(_) => {
+                        p.bend_columns.push(j);
+                        p.bend_values.push(w);
+                    }
+                }
+            }
+            p.bend_starts.push(p.bend_columns.len() as u32);
+        }
+        for i in 0..n {
+            for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
+                let k = k as usize;
+                if k >= bending.seam_first && k - bending.seam_first < bending.seam_of.len() {
+                    p.seam_bends.push(((k - bending.seam_first) as u32, w));
+                }
+            }
+            p.seam_bend_starts.push(p.seam_bends.len() as u32);
+        }
+        p
+    }
+
+    fn row(&self, i: usize) -> std::ops::Range<usize> {
+        self.row_starts[i] as usize..self.row_starts[i + 1] as usize
+    }
+
+    fn bend_row(&self, i: usize) -> std::ops::Range<usize> {
+        self.bend_starts[i] as usize..self.bend_starts[i + 1] as usize
+    }
+
+    fn seam_bends_of(&self, i: usize) -> &[(u32, f64)] {
+        &self.seam_bends[self.seam_bend_starts[i] as usize..self.seam_bend_starts[i + 1] as usize]
+    }
+
+    fn diagonal_slot(&self, i: usize) -> usize {
+        let row = self.row(i);
+        let k = self.columns[row.clone()]
+            .binary_search(&(i as u32))
+            .expect("a row holds its diagonal");
+        row.start + k
+    }
+
+    /// `(H p)_i` over the second ring (the entries outside the slots).
+    #[inline]
+    fn second_ring_product(&self, i: usize, p: &[DVec3]) -> DVec3 {
+        self.bend_row(i).fold(DVec3::ZERO, |sum, k| {
+            sum + p[self.bend_columns[k] as usize] * self.bend_values[k]
+        })
+    }
+
+    /// `(H p)_i`.
+    fn bend_product(&self, i: usize, p: &[DVec3]) -> DVec3 {
+        self.row(i).fold(self.second_ring_product(i, p), |sum, k| {
+            sum + p[self.columns[k] as usize] * self.slot_bend[k]
+        })
+    }
 }
 
 /// A triangle's `area × (h D + h² K)` over its deformation-gradient columns
@@ -154,26 +315,25 @@ struct Element {
 }
 
 impl Element {
-    /// `(C_uu, C_uv, C_vv)`.
-    fn blocks(&self) -> (DMat3, DMat3, DMat3) {
+    /// `[C_uu, C_uv, C_vv]`.
+    fn blocks(&self) -> [DMat3; 3] {
         let c_uu = outer(self.nu, self.nu * self.alpha_u)
             + outer(self.wv, self.wv * self.sigma)
             + DMat3::from_diagonal(DVec3::splat(self.beta_u));
         let c_vv = outer(self.nv, self.nv * self.alpha_v)
             + outer(self.wu, self.wu * self.sigma)
             + DMat3::from_diagonal(DVec3::splat(self.beta_v));
-        (c_uu, outer(self.wv, self.wu * self.sigma), c_vv)
+        [c_uu, outer(self.wv, self.wu * self.sigma), c_vv]
     }
+}
 
-    /// `(C_uu du + C_uv dv, C_uvᵀ du + C_vv dv)`.
-    #[inline]
-    fn apply(&self, du: DVec3, dv: DVec3) -> (DVec3, DVec3) {
-        let shear = (self.wv.dot(du) + self.wu.dot(dv)) * self.sigma;
-        (
-            self.nu * (self.nu.dot(du) * self.alpha_u) + du * self.beta_u + self.wv * shear,
-            self.nv * (self.nv.dot(dv) * self.alpha_v) + dv * self.beta_v + self.wu * shear,
-        )
-    }
+/// Each corner's coefficients `(a_k, c_k)` in the columns `w_u = Σ a_k x_k`,
+/// `w_v = Σ c_k x_k` ([`Membrane::columns`]): corner k's block (k, l) of an
+/// element is `a_k a_l C_uu + a_k c_l C_uv + c_k a_l C_uvᵀ + c_k c_l C_vv`.
+#[inline]
+fn corner_coefficients(m: &Membrane) -> [(f64, f64); 3] {
+    let [b00, b01, b10, b11] = m.rest_inverse;
+    [(-(b00 + b10), -(b01 + b11)), (b00, b01), (b10, b11)]
 }
 
 /// Outer product `a bᵀ`.
@@ -234,28 +394,27 @@ pub(crate) fn integrate(
     let h = dt;
     let h2 = h * h;
     let f = &model.fabric;
-    s.blocks.resize(nm, Element::default());
-    s.corner_diagonal.resize(3 * nm, DMat3::ZERO);
+    let pattern = s.pattern.get_or_insert_with(|| Pattern::new(model));
+    s.elements.resize(nm, [DMat3::ZERO; 3]);
+    s.system.resize(pattern.columns.len(), DMat3::ZERO);
     s.corner_rhs.resize(3 * nm, DVec3::ZERO);
     for v in [&mut s.b, &mut s.x, &mut s.r, &mut s.c, &mut s.q] {
         v.resize(n, DVec3::ZERO);
     }
     s.preconditioner.resize(n, DMat3::ZERO);
     s.filter.resize(n, Filter::Free);
-    s.corners.resize(3 * nm, DVec3::ZERO);
-    s.curvature.resize(model.bending.len(), DVec3::ZERO);
+    s.curvature.resize(model.bending.seam_of.len(), DVec3::ZERO);
     s.joined.clone_from(&state.seams_closed_at);
 
-    // Element blocks, their corner diagonals and −h² K v₀.
+    // Element blocks and −h² K v₀.
     let (k_u, k_v, k_s, damp) = (f.stretch_warp, f.stretch_weft, f.shear, f.stretch_damping);
     let (x0, v0) = (&state.positions, &state.velocities);
-    s.blocks
+    s.elements
         .par_iter_mut()
-        .zip(s.corner_diagonal.par_chunks_mut(3))
         .zip(s.corner_rhs.par_chunks_mut(3))
         .zip(model.membranes.par_iter())
         .with_min_len(job_len(nm))
-        .for_each(|(((block, diag), rhs), m)| {
+        .for_each(|((blocks, rhs), m)| {
             let [i0, i1, i2] = m.vertices.map(|i| i as usize);
             let (wu, wv) = m.columns(x0[i1] - x0[i0], x0[i2] - x0[i0]);
             let (lu, lv) = (wu.length().max(1e-12), wv.length().max(1e-12));
@@ -275,14 +434,8 @@ pub(crate) fn integrate(
                 beta_v: sk * k_v * gv,
                 sigma: sd + sk * k_s,
             };
-            let (c_uu, c_uv, c_vv) = e.blocks();
+            *blocks = e.blocks();
             let [b00, b01, b10, b11] = m.rest_inverse;
-            // Corner k's coefficients of w_u and w_v.
-            let coef = [(-(b00 + b10), -(b01 + b11)), (b00, b01), (b10, b11)];
-            let cross = c_uv + c_uv.transpose();
-            for (d, (a, c)) in diag.iter_mut().zip(coef) {
-                *d = c_uu * (a * a) + cross * (a * c) + c_vv * (c * c);
-            }
             // −h² K v₀, K alone (no dashpots).
             let (du, dv) = m.columns(v0[i1] - v0[i0], v0[i2] - v0[i0]);
             let shear = wv.dot(du) + wu.dot(dv);
@@ -293,8 +446,32 @@ pub(crate) fn integrate(
             rhs[0] = o1 + o2;
             rhs[1] = -o1;
             rhs[2] = -o2;
-            *block = e;
         });
+
+    // The blocks into the system's slots, each summing its parts in order.
+    {
+        let (pattern, elements) = (&*pattern, &s.elements);
+        let slots = s.system.len();
+        s.system
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(job_len(slots))
+            .for_each(|(slot, block)| {
+                let parts =
+                    pattern.slot_starts[slot] as usize..pattern.slot_starts[slot + 1] as usize;
+                let bend = DMat3::from_diagonal(DVec3::splat(pattern.slot_bend[slot] * h2));
+                *block = pattern.slot_parts[parts].iter().fold(bend, |sum, &(c, l)| {
+                    let t = c as usize / 3;
+                    let coef = corner_coefficients(&model.membranes[t]);
+                    let ((ak, ck), (al, cl)) = (coef[c as usize % 3], coef[l as usize]);
+                    let [c_uu, c_uv, c_vv] = elements[t];
+                    sum + c_uu * (ak * al)
+                        + c_uv * (ak * cl)
+                        + c_uv.transpose() * (ck * al)
+                        + c_vv * (ck * cl)
+                });
+            });
+    }
 
     let seams = &model.seams;
     s.seam_stiffness.clear();
@@ -304,26 +481,18 @@ pub(crate) fn integrate(
         seams.pair_force(p, x0, joined, target, around.time)
     }));
 
-    // Bending's share of −h² K v₀, via the stencils' curvature of v₀.
+    // The seam stencils' curvature of v₀, for their share of −h² K v₀.
     let bending = &model.bending;
-    s.curvature
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(job_len(bending.len()))
-        .for_each(|(k, d)| *d = bending.acting_curvature(k, v0, &s.joined));
+    seam_curvature(model, v0, &s.joined, &mut s.curvature);
 
     // Per particle: right-hand side, preconditioner, constraint.
     let g = &model.gather;
     let medium = h * around.damping;
     let friction = around.friction;
     {
-        let (corner_diagonal, corner_rhs, curvature, seam_k) = (
-            &s.corner_diagonal,
-            &s.corner_rhs,
-            &s.curvature,
-            &s.seam_stiffness,
-        );
-        let joined = &s.joined;
+        let (system, corner_rhs, curvature, seam_k) =
+            (&s.system, &s.corner_rhs, &s.curvature, &s.seam_stiffness);
+        let (pattern, joined) = (&*pattern, &s.joined);
         s.b.par_iter_mut()
             .zip(s.preconditioner.par_iter_mut())
             .zip(s.filter.par_iter_mut())
@@ -334,15 +503,17 @@ pub(crate) fn integrate(
             .with_min_len(job_len(n))
             .for_each(|(i, (((((b, p), filter), x), contact), normal_force))| {
                 let mass = model.mass[i];
-                let mut diag = DMat3::from_diagonal(DVec3::splat(mass * (1.0 + medium)));
+                let mut diag = DMat3::from_diagonal(DVec3::splat(mass * (1.0 + medium)))
+                    + system[pattern.diagonal_slot(i)];
                 let mut rhs = forces[i] * h;
                 for &c in &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize] {
-                    diag += corner_diagonal[c as usize];
                     rhs += corner_rhs[c as usize];
                 }
+                // (H's diagonal is in the system's block.)
                 let mut bend = 0.0;
-                for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
-                    if bending.acts(k as usize, joined) {
+                rhs -= pattern.bend_product(i, v0) * h2;
+                for &(k, w) in pattern.seam_bends_of(i) {
+                    if bending.acts(bending.seam_first + k as usize, joined) {
                         bend += w * w;
                     }
                     rhs -= curvature[k as usize] * (w * h2);
@@ -533,6 +704,7 @@ const SUM_CHUNK: usize = 4096;
 
 /// `q = A p` for `p` = the scratch's `x` or `c`, unfiltered, with
 /// `A = M (1 + h·damping) + h D + h² K`; returns `p · S q` (S the filter).
+/// One pass: each particle gathers its row.
 fn multiply(
     model: &Model,
     s: &mut ImplicitScratch,
@@ -545,32 +717,13 @@ fn multiply(
         Source::X => &s.x,
         Source::C => &s.c,
     };
-    let nm = model.membranes.len();
-    let blocks = &s.blocks;
-    s.corners
-        .par_chunks_mut(3)
-        .zip(model.membranes.par_iter())
-        .enumerate()
-        .with_min_len(job_len(nm))
-        .for_each(|(t, (out, m))| {
-            let [i0, i1, i2] = m.vertices.map(|i| i as usize);
-            let (du, dv) = m.columns(p[i1] - p[i0], p[i2] - p[i0]);
-            let (gu, gv) = blocks[t].apply(du, dv);
-            let [b00, b01, b10, b11] = m.rest_inverse;
-            let o1 = gu * b00 + gv * b01;
-            let o2 = gu * b10 + gv * b11;
-            out[0] = -(o1 + o2);
-            out[1] = o1;
-            out[2] = o2;
-        });
-    let (bending, joined) = (&model.bending, &s.joined);
-    s.curvature
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(job_len(bending.len()))
-        .for_each(|(k, d)| *d = bending.acting_curvature(k, p, joined));
+    let seam_stencils = !model.bending.seam_of.is_empty();
+    if seam_stencils {
+        seam_curvature(model, p, &s.joined, &mut s.curvature);
+    }
+    let pattern = s.pattern.as_ref().expect("the step built the pattern");
+    let (system, curvature, seam_k) = (&s.system, &s.curvature, &s.seam_stiffness);
     let g = &model.gather;
-    let (corners, curvature, seam_k) = (&s.corners, &s.curvature, &s.seam_stiffness);
     let pairs = &model.seams.pairs;
     let filter = &s.filter;
     let partials: Vec<f64> = s
@@ -582,11 +735,14 @@ fn multiply(
             for (j, q) in out.iter_mut().enumerate() {
                 let i = k * SUM_CHUNK + j;
                 let mut sum = p[i] * (model.mass[i] * (1.0 + medium));
-                for &c in &g.corners[g.corner_starts[i] as usize..g.corner_starts[i + 1] as usize] {
-                    sum += corners[c as usize];
+                for slot in pattern.row(i) {
+                    sum += system[slot] * p[pattern.columns[slot] as usize];
                 }
-                for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
-                    sum += curvature[k as usize] * (w * h2);
+                sum += pattern.second_ring_product(i, p) * h2;
+                if seam_stencils {
+                    for &(k, w) in pattern.seam_bends_of(i) {
+                        sum += curvature[k as usize] * (w * h2);
+                    }
                 }
                 for &(k, sign) in &g.seams[g.seam_starts[i] as usize..g.seam_starts[i + 1] as usize]
                 {
@@ -606,4 +762,151 @@ fn multiply(
         })
         .collect();
     partials.iter().sum()
+}
+
+/// The curvature `Σ w_j p_j` of each seam stencil of `p`, zero for those
+/// whose seam is not joined ([`crate::model::Bending::acting_curvature`]).
+fn seam_curvature(model: &Model, p: &[DVec3], joined: &[Option<f64>], out: &mut [DVec3]) {
+    let (bending, len) = (&model.bending, out.len());
+    out.par_iter_mut()
+        .enumerate()
+        .with_min_len(job_len(len))
+        .for_each(|(k, d)| *d = bending.acting_curvature(bending.seam_first + k, p, joined));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::{assemble_with, SeamChain};
+    use crate::pattern::{EdgeRef, Panel, Pattern as SewingPattern};
+    use crate::{Fabric, ModelBuilder, Placement};
+
+    /// Two panels sewn along an edge, with stencils across the seam.
+    fn sewn_panels() -> Model {
+        let pattern = SewingPattern {
+            panels: vec![
+                Panel::rectangle("left", 0.1, 0.15),
+                Panel::rectangle("right", 0.1, 0.15),
+            ],
+            ..SewingPattern::default()
+        };
+        let chain = SeamChain {
+            name: "middle".into(),
+            a: vec![EdgeRef { panel: 0, edge: 1 }],
+            b: vec![EdgeRef { panel: 1, edge: 3 }],
+            right_wrong: false,
+        };
+        let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
+        a.pieces[0].placement = Placement::default();
+        a.pieces[1].placement = Placement {
+            position: DVec3::new(0.1, 0.0, 0.0),
+            ..Placement::default()
+        };
+        let mut builder = ModelBuilder::new(Fabric {
+            bending: 1e-4,
+            ..Fabric::default()
+        });
+        builder.pieces = a.pieces;
+        builder.seams = a.seams;
+        builder.sewing.seam_bending = true;
+        builder.build().unwrap()
+    }
+
+    /// `A p` summed from its definition, element by element: mass and
+    /// medium, each triangle's 3 × 3 corner blocks, each acting bending
+    /// stencil's `h² w wᵀ`, each seam pair's springs.
+    fn reference_product(
+        model: &Model,
+        s: &ImplicitScratch,
+        p: &[DVec3],
+        h: f64,
+        medium: f64,
+        joined: &[Option<f64>],
+    ) -> Vec<DVec3> {
+        let h2 = h * h;
+        let mut q: Vec<DVec3> = (0..p.len())
+            .map(|i| p[i] * (model.mass[i] * (1.0 + medium)))
+            .collect();
+        for (t, m) in model.membranes.iter().enumerate() {
+            let coef = corner_coefficients(m);
+            let [c_uu, c_uv, c_vv] = s.elements[t];
+            for (k, &(ak, ck)) in coef.iter().enumerate() {
+                for (l, &(al, cl)) in coef.iter().enumerate() {
+                    let block = c_uu * (ak * al)
+                        + c_uv * (ak * cl)
+                        + c_uv.transpose() * (ck * al)
+                        + c_vv * (ck * cl);
+                    q[m.vertices[k] as usize] += block * p[m.vertices[l] as usize];
+                }
+            }
+        }
+        let bending = &model.bending;
+        for k in 0..bending.len() {
+            let d = bending.acting_curvature(k, p, joined);
+            for e in bending.starts[k] as usize..bending.starts[k + 1] as usize {
+                q[bending.vertices[e] as usize] += d * (bending.weights[e] * h2);
+            }
+        }
+        for (pair, &[a, b]) in model.seams.pairs.iter().enumerate() {
+            let pull = &s.seam_stiffness[pair];
+            let (pa, pb) = (p[a as usize], p[b as usize]);
+            q[a as usize] += ((pa - pb) * pull.stiffness + (pa + pb) * pull.lift_stiffness) * h2;
+            q[b as usize] += ((pb - pa) * pull.stiffness + (pa + pb) * pull.lift_stiffness) * h2;
+        }
+        q
+    }
+
+    /// The assembled system (membrane blocks per slot, bending's one-ring
+    /// in the blocks and its second ring apart, seam stencils by their
+    /// curvatures) multiplies as the sum of its elements does, with the
+    /// seam open and joined.
+    #[test]
+    fn the_assembled_product_is_the_sum_of_the_elements_products() {
+        let model = sewn_panels();
+        assert!(
+            !model.bending.seam_of.is_empty(),
+            "stencils across the seam"
+        );
+        let h = 1.0 / 60.0;
+        for joined in [None, Some(0.0)] {
+            let mut state = State::new(&model);
+            state.seams_closed_at = vec![joined];
+            // A curved, stretched configuration and a velocity field.
+            for (i, x) in state.positions.iter_mut().enumerate() {
+                let k = i as f64;
+                *x += DVec3::new(
+                    0.01 * (3.0 * k).sin(),
+                    0.02 * (0.7 * k).cos(),
+                    0.03 * x.x * x.x,
+                );
+                state.velocities[i] = DVec3::new((1.3 * k).cos(), 0.1, (2.1 * k).sin()) * 0.1;
+            }
+            let forces = vec![DVec3::ZERO; model.particle_count()];
+            let around = Surroundings::at(&model, 0.0, &state.seams_closed_at);
+            let mut s = ImplicitScratch::default();
+            integrate(
+                &model,
+                &mut state,
+                &forces,
+                &mut s,
+                &ImplicitSettings::default(),
+                around,
+                h,
+            );
+            let p: Vec<DVec3> = (0..model.particle_count())
+                .map(|i| DVec3::new((0.9 * i as f64).sin(), (0.4 * i as f64).cos(), 0.5))
+                .collect();
+            s.x.clone_from(&p);
+            let medium = h * around.damping;
+            multiply(&model, &mut s, h * h, medium, around.hold, Source::X);
+            let expected = reference_product(&model, &s, &p, h, medium, &[joined]);
+            let scale = expected.iter().map(|q| q.length()).fold(0.0, f64::max);
+            for (i, (q, e)) in s.q.iter().zip(&expected).enumerate() {
+                assert!(
+                    (*q - *e).length() <= 1e-12 * scale,
+                    "particle {i}: {q} against {e} (joined {joined:?})"
+                );
+            }
+        }
+    }
 }
