@@ -530,7 +530,8 @@ fn corrected_position(model: &Model, hit: &ObjectHit, end: DVec3) -> DVec3 {
 /// Put back at its start instead, as before, a particle pressed into a
 /// crease of the body (the GarmentCode hoody's neck) was put back each step
 /// with no velocity while its neighbours moved on, and thrown again: the
-/// garment did not settle (docs/benchmarks.md, "Out of a crease").
+/// garment did not settle (docs/benchmarks.md, "Out of a crease", in
+/// "Sew tests over an ensemble …").
 fn out_of_corner(model: &Model, object: u32, p0: DVec3, end: DVec3) -> Option<(DVec3, Contact)> {
     let thickness = model.fabric.thickness;
     let o = &model.objects[object as usize];

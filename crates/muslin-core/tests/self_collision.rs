@@ -152,7 +152,7 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
 }
 
 #[test]
-#[ignore = "fails: 0.74 m/s spikes in the flaps hanging down the box's sides (two layers sliding on each other; the crossing fail-safe holds particles); see the issue note"]
+#[ignore = "fails: 3.4 m/s spikes in the flaps; one cloth alone chatters too, from the implicit solve's kinetic friction (docs/benchmarks.md, \"Friction that pushed sideways\"; branch friction-trial)"]
 fn two_stacked_cloths_on_a_box_rest_without_jitter() {
     let mut sim = stack_on_box();
     let dt = sim.dt;
