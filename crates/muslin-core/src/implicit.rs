@@ -546,9 +546,15 @@ pub(crate) fn integrate(
                         // Pressed on the face, as leapfrog decides it. Static
                         // friction holding at the step's forces stops the
                         // particle; a sliding one keeps no velocity into the
-                        // face and friction joins its forces, against its
-                        // sliding velocity (or the pull, from rest), never
-                        // more than would stop it.
+                        // face and friction joins its forces, against the
+                        // velocity the step's forces would give it (`trial`,
+                        // as leapfrog's velocity-level Coulomb), never more
+                        // than would stop it. (Against the velocity at the
+                        // step's start, up to the whole tangential force
+                        // pushed sideways wherever that velocity was small
+                        // and turned: a cloth draped over a box chattered at
+                        // 0.2–0.6 m/s, docs/benchmarks.md, "Friction that
+                        // pushed sideways".)
                         let pressing = -f_n;
                         *normal_force = pressing;
                         let v_t = v - normal * v.dot(normal);
@@ -564,13 +570,9 @@ pub(crate) fn integrate(
                         let held = matches!(friction, Friction::Coulomb { .. })
                             && friction_velocity(friction, v_t, trial, pressing, h, w)
                                 == DVec3::ZERO;
-                        let along = if v_t.length_squared() > 1e-12 {
-                            v_t
-                        } else {
-                            f_t
-                        };
-                        let stop = (f_t + v_t / (h * w)).length();
-                        rhs -= along.normalize_or_zero() * (resist.min(stop) * h);
+                        let stop = trial.length() / (h * w);
+                        let against = trial.normalize_or_zero();
+                        rhs -= against * (resist.min(stop) * h);
                         (*filter, *x) = if held {
                             (Filter::Fixed, -v)
                         } else {

@@ -519,25 +519,35 @@ fn corrected_position(model: &Model, hit: &ObjectHit, end: DVec3) -> DVec3 {
         if face.contains_projection(projected) {
             return projected + normal * th;
         }
+        // The end is beyond the face's edge: the thickness off the face
+        // nearest to it. (At the intersection point, a particle resting at
+        // the thickness over a face and moving on over its neighbour, a
+        // little into the layer, was hit at t = 0 and put back where it
+        // started, every step: rand_8TL4C2FDT9's side seam opened 4.3 mm
+        // that way, one particle of a joined pair frozen for 100 steps.)
+        let entry = point + normal * th;
+        return out_of_corner(model, hit.contact.object, entry, end).map_or(entry, |o| o.0);
     }
     point + direction * th
 }
 
 /// Where a particle whose corrections did not converge goes
-/// ([`MAX_CORRECTIONS`]): the thickness off the face of `object` nearest to
-/// the trajectory's end `end`, on the side the step started `p0`, and that
-/// contact; none when that point is inside an object (or no face is near).
+/// ([`MAX_CORRECTIONS`]), or one whose end is beyond the edge of the face it
+/// hit ([`corrected_position`]): the thickness off the face of `object`
+/// nearest to the trajectory's end `end`, on the side of `from` (a point it
+/// was at, outside), and that contact; none when that point is inside an
+/// object (or no face is near).
 /// Put back at its start instead, as before, a particle pressed into a
 /// crease of the body (the GarmentCode hoody's neck) was put back each step
 /// with no velocity while its neighbours moved on, and thrown again: the
 /// garment did not settle (docs/benchmarks.md, "Out of a crease", in
 /// "Sew tests over an ensemble …").
-fn out_of_corner(model: &Model, object: u32, p0: DVec3, end: DVec3) -> Option<(DVec3, Contact)> {
+fn out_of_corner(model: &Model, object: u32, from: DVec3, end: DVec3) -> Option<(DVec3, Contact)> {
     let thickness = model.fabric.thickness;
     let o = &model.objects[object as usize];
-    let (face, q) = o.nearest_face_within(end, (end - p0).length() + 2.0 * thickness)?;
+    let (face, q) = o.nearest_face_within(end, (end - from).length() + 2.0 * thickness)?;
     let f = &o.faces[face as usize];
-    let side = if f.plane_distance(p0) >= 0.0 {
+    let side = if f.plane_distance(from) >= 0.0 {
         1.0
     } else {
         -1.0
@@ -602,6 +612,38 @@ mod tests {
         let face = &model.objects[0].faces[contact.face as usize];
         assert!((face.normal * contact.side - DVec3::Y).length() < 1e-12);
         assert!(!model.inside_an_object(out));
+    }
+
+    /// The collision stage's loop for one particle: detect, correct, test
+    /// the corrected trajectory again.
+    fn corrected(model: &Model, p0: DVec3, end: DVec3) -> DVec3 {
+        let th = model.fabric.thickness;
+        let mut x = end;
+        for _ in 0..=MAX_CORRECTIONS {
+            match detect_all(model, p0, x, th, None).0 {
+                Some(hit) => x = corrected_position(model, &hit, x),
+                None => return x,
+            }
+        }
+        panic!("no convergence from {p0} to {end}");
+    }
+
+    /// Regression: a particle resting at the thickness over one face of the
+    /// box's top, moving on over the other (the top's two triangles meet on
+    /// a diagonal) and a little into the layer, was hit at t = 0 on the
+    /// first face and put back where it started.
+    #[test]
+    fn regression_a_particle_sliding_onto_the_next_face_is_not_stopped_dead() {
+        let model = box_model(&[]);
+        let th = model.fabric.thickness;
+        // (0.2, 0) and (−0.2, 0) lie on either side of either diagonal.
+        let p0 = DVec3::new(0.2, 0.5 + th, 0.0);
+        let end = DVec3::new(-0.2, 0.5 + 0.8 * th, 0.0);
+        let x = corrected(&model, p0, end);
+        assert!(
+            (x - DVec3::new(-0.2, 0.5 + th, 0.0)).length() < 1e-9,
+            "ended at {x}"
+        );
     }
 
     #[test]

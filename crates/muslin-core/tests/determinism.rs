@@ -36,7 +36,7 @@ fn hash_after(steps: u64, threads: usize) -> u64 {
 
 /// The pinned hash. It changes only when the physics changes on purpose:
 /// then update it in the same commit, saying why.
-const PINNED: u64 = 0x2ae2_4819_64e1_61b1;
+const PINNED: u64 = 0x66e7_63dd_2994_9ac2;
 
 #[test]
 fn state_hash_is_the_same_for_1_2_3_and_4_threads() {

@@ -152,7 +152,7 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
 }
 
 #[test]
-#[ignore = "fails: 3.4 m/s spikes in the flaps; one cloth alone chatters too, from the implicit solve's kinetic friction (docs/benchmarks.md, \"Friction that pushed sideways\"; branch friction-trial)"]
+#[ignore = "fails: 0.63 m/s in the flaps (3.4 m/s before the implicit friction and face-edge fixes, with which one cloth alone rests); the cloth stage: docs/benchmarks.md, \"Friction that pushed sideways\""]
 fn two_stacked_cloths_on_a_box_rest_without_jitter() {
     let mut sim = stack_on_box();
     let dt = sim.dt;

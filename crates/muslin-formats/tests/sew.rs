@@ -91,10 +91,10 @@ fn sample(name: &str) -> String {
 /// and the others do not yet (docs/benchmarks.md, "Sewing at a closing
 /// speed"): most shirts end with their top 1–9 cm under the shoulder mark,
 /// long skirts hang below the soles, two skirts slide off the hips once the
-/// waist is let go. Each of these passes at 1.95, 2 and 2.05 cm, with both
-/// the assembled and the matrix-free implicit product's rounding
-/// (docs/benchmarks.md, "Sew tests over an ensemble"), so the list does not
-/// sit on one trajectory. rand_4DFJ1G28K5, a shirt over a godet skirt, was
+/// waist is let go. Each of these passes at 1.95, 2 and 2.05 cm (and did
+/// so with the matrix-free implicit product's rounding too, before the
+/// friction and face-edge fixes: docs/benchmarks.md, "Sew tests over an
+/// ensemble"), so the list does not sit on one trajectory. rand_4DFJ1G28K5, a shirt over a godet skirt, was
 /// on it and is not: its shirt slides 11–13 cm from where it is placed,
 /// ending with its top at 1.351–1.383 m over those six runs against the
 /// 1.38 asked, and passed at exactly 2 cm with one rounding.
