@@ -217,7 +217,7 @@ impl Pattern {
         let bending = &model.bending;
         let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
         for k in 0..bending.len() {
-            if k >= bending.seam_first && k - bending.seam_first < bending.seam_of.len() {
+            if bending.seam_stencil(k).is_some() {
                 continue;
             }
             let entries = bending.starts[k] as usize..bending.starts[k + 1] as usize;
@@ -252,9 +252,8 @@ impl Pattern {
         }
         for i in 0..n {
             for &(k, w) in &g.bends[g.bend_starts[i] as usize..g.bend_starts[i + 1] as usize] {
-                let k = k as usize;
-                if k >= bending.seam_first && k - bending.seam_first < bending.seam_of.len() {
-                    p.seam_bends.push(((k - bending.seam_first) as u32, w));
+                if let Some(j) = bending.seam_stencil(k as usize) {
+                    p.seam_bends.push((j as u32, w));
                 }
             }
             p.seam_bend_starts.push(p.seam_bends.len() as u32);

@@ -122,13 +122,23 @@ impl Bending {
         }
     }
 
+    /// Stencil `k`'s place among the seam stencils (`k − seam_first`), if
+    /// it is one.
+    #[inline]
+    pub fn seam_stencil(&self, k: usize) -> Option<usize> {
+        let j = k.wrapping_sub(self.seam_first);
+        (j < self.seam_of.len()).then_some(j)
+    }
+
     /// Does stencil `k` act, given the seams' joining times (a seam's
     /// stencils act once it is joined)?
     #[inline]
     pub fn acts(&self, k: usize, joined: &[Option<f64>]) -> bool {
-        self.seam_of
-            .get(k.wrapping_sub(self.seam_first))
-            .is_none_or(|&s| joined.get(s as usize).is_some_and(Option::is_some))
+        self.seam_stencil(k).is_none_or(|j| {
+            joined
+                .get(self.seam_of[j] as usize)
+                .is_some_and(Option::is_some)
+        })
     }
 
     /// [`Bending::curvature_vector`] of a stencil that acts, zero otherwise.

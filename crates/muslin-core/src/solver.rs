@@ -531,17 +531,15 @@ fn corrected_position(model: &Model, hit: &ObjectHit, end: DVec3) -> DVec3 {
     point + direction * th
 }
 
-/// Where a particle whose corrections did not converge goes
-/// ([`MAX_CORRECTIONS`]), or one whose end is beyond the edge of the face it
-/// hit ([`corrected_position`]): the thickness off the face of `object`
-/// nearest to the trajectory's end `end`, on the side of `from` (a point it
-/// was at, outside), and that contact; none when that point is inside an
-/// object (or no face is near).
-/// Put back at its start instead, as before, a particle pressed into a
-/// crease of the body (the GarmentCode hoody's neck) was put back each step
-/// with no velocity while its neighbours moved on, and thrown again: the
-/// garment did not settle (docs/benchmarks.md, "Out of a crease", in
-/// "Sew tests over an ensemble …").
+/// The thickness off the face of `object` nearest to the trajectory's end
+/// `end`, on the side of `from` (a point the particle was at, outside), and
+/// that contact; none when that point is inside an object (or no face is
+/// near). Where a particle goes whose corrections did not converge
+/// ([`MAX_CORRECTIONS`]; put back at its start instead, one pressed into a
+/// crease of the body, the GarmentCode hoody's neck, was put back each step
+/// while its neighbours moved on, and the garment did not settle:
+/// docs/benchmarks.md, "Out of a crease"), and one whose end is beyond the
+/// edge of the face it hit ([`corrected_position`]).
 fn out_of_corner(model: &Model, object: u32, from: DVec3, end: DVec3) -> Option<(DVec3, Contact)> {
     let thickness = model.fabric.thickness;
     let o = &model.objects[object as usize];
