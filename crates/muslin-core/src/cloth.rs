@@ -24,8 +24,9 @@
 //!      Seidel in the pairs' fixed order; a particle resting on an object
 //!      at the step's start does not move (the layer above does: one that
 //!      fell through it onto the body goes back on top). Then Coulomb
-//!      friction between the layers on the pair's relative slip. A pushed
-//!      particle is checked against the objects again, and loses its
+//!      friction between the layers on the pair's relative slip (what it
+//!      takes off the step's displacement it takes off the velocity). A
+//!      pushed particle is checked against the objects again, and loses its
 //!      velocity against the push and gains none (inelastic: no energy
 //!      added).
 //! 2. [`fail_safe`]: the pairs are searched again around particles the
@@ -37,6 +38,13 @@
 //!    (`x = x0`, `v = 0`), repeated until no pair crosses. Since `x0` had no
 //!    intersection and a particle that stays cannot cross anything, this
 //!    ends, and the cloth never tunnels through itself.
+//! 3. [`record_touching`]: the pairs within [`TOUCH_REACH`] thicknesses at
+//!    the step's end (but not at a seam still open) go into the state; the
+//!    next implicit step holds each
+//!    apart as a stiff spring ([`crate::implicit`]), so that a layer resting
+//!    on another is not pulled into it by the solve and pushed back here
+//!    every step (which stored strain that the next step let go: a stack
+//!    of cloths never came to rest).
 //!
 //! Pairs that share a particle, or a seam partner of one, are skipped:
 //! they are neighbours, or become neighbours when the seam closes.
@@ -379,6 +387,18 @@ enum Pair {
     },
 }
 
+/// A cloth–cloth contact at the end of a step: a pair's four particles,
+/// their weights in its contact point (first feature's point minus the
+/// second's) and the normal from the second feature to the first; the
+/// implicit solve of the next step keeps the pair from closing in as a
+/// stiff spring ([`crate::implicit`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Touch {
+    pub ids: [u32; 4],
+    pub weights: [f64; 4],
+    pub normal: DVec3,
+}
+
 /// Workspace of the stage.
 #[derive(Clone, Debug, Default)]
 pub struct ClothScratch {
@@ -396,6 +416,8 @@ pub struct ClothScratch {
     held: Vec<bool>,
     /// Inverse masses in the stage [1/kg].
     weights: Vec<f64>,
+    /// Per particle, how far friction held it back this step [m].
+    slowed: Vec<DVec3>,
     /// Per seam, whether its band is open: the two sides of an open band
     /// pass through each other (set by the solver each step; empty: none).
     pub open_bands: Vec<bool>,
@@ -547,12 +569,14 @@ fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4]
 /// `recheck(i, x)` re-runs the object collision of particle i for a moved
 /// end position and returns the corrected one, or None when that is inside
 /// an object (the push is then undone).
+#[allow(clippy::too_many_arguments)]
 pub fn push(
     model: &Model,
     x0: &[DVec3],
     x: &mut [DVec3],
     v: &mut [DVec3],
     resting: &[bool],
+    dt: f64,
     scratch: &mut ClothScratch,
     recheck: impl Fn(usize, DVec3) -> Option<DVec3> + Sync,
 ) -> ClothStepReport {
@@ -618,6 +642,8 @@ pub fn push(
     // Friction between the layers, on the pairs that were pushed: static
     // cancels the relative slip of the step, kinetic reduces it by μ × push.
     let mu = cloth.settings.friction;
+    scratch.slowed.clear();
+    scratch.slowed.resize(x.len(), DVec3::ZERO);
     if mu > 0.0 && report.contacts > 0 {
         for (pair, &pushed) in scratch.pairs.iter().zip(&depth) {
             if pushed <= 0.0 {
@@ -645,7 +671,9 @@ pub fn push(
                 .fold(0.0, f64::max);
             let cancel = cancel * (1.0 / largest).min(1.0);
             for j in 0..4 {
-                x[ids[j] as usize] -= cancel * (c[j] * w[ids[j] as usize] / wsum);
+                let d = cancel * (c[j] * w[ids[j] as usize] / wsum);
+                x[ids[j] as usize] -= d;
+                scratch.slowed[ids[j] as usize] += d;
             }
         }
     }
@@ -663,13 +691,18 @@ pub fn push(
 
     // Velocities: a pushed particle loses its speed against the push and
     // gains none along it (inelastic; a deep push is a position fix, not a
-    // launch).
+    // launch); friction's change of the step's slip is a change of its
+    // velocity (held back over the step, it is held back at its end).
     v.par_iter_mut()
         .zip(x.par_iter())
         .zip(scratch.before.par_iter())
+        .zip(scratch.slowed.par_iter())
         .with_min_len(4096)
-        .for_each(|((v, x), before)| {
-            let push = *x - *before;
+        .for_each(|(((v, x), before), slowed)| {
+            if *x == *before {
+                return;
+            }
+            let push = *x - *before + *slowed;
             let len = push.length();
             if len > 0.0 {
                 let dir = push / len;
@@ -678,9 +711,54 @@ pub fn push(
                     *v -= dir * against;
                 }
             }
+            *v -= *slowed / dt;
         });
     report
 }
+
+/// After [`fail_safe`]: the pairs within [`TOUCH_REACH`] thicknesses at
+/// the step's end positions `x`, sorted, into `out`; less those with a
+/// particle `sewing` marks (on a seam still open: a spring there held the
+/// cloth a seam pair has to pass; measured on the 1 cm shirt, 11 of 18
+/// seams closed with them, 17 without).
+pub fn record_touching(
+    model: &Model,
+    cloth: &ClothCollision,
+    x: &[DVec3],
+    scratch: &ClothScratch,
+    sewing: &[bool],
+    out: &mut Vec<Touch>,
+) {
+    let h = cloth.thickness;
+    let mut found: Vec<(u64, Touch)> = scratch
+        .pairs
+        .par_iter()
+        .with_min_len(1024)
+        .filter_map(|pair| {
+            let ids = pair.stencil(cloth, model);
+            if ids.iter().any(|&i| sewing[i as usize]) {
+                return None;
+            }
+            let (weights, normal, d) = contact(pair, ids.map(|i| x[i as usize]), TOUCH_REACH * h)?;
+            (d > -h).then_some((
+                pair.key(),
+                Touch {
+                    ids,
+                    weights,
+                    normal,
+                },
+            ))
+        })
+        .collect();
+    // The fail-safe's searches add pairs found before.
+    found.sort_by_key(|f| f.0);
+    found.dedup_by_key(|f| f.0);
+    out.clear();
+    out.extend(found.into_iter().map(|f| f.1));
+}
+
+/// How near, in thicknesses, a pair counts as touching.
+pub const TOUCH_REACH: f64 = 1.1;
 
 /// After [`push`]: holds every particle of a
 /// pair whose trajectory `x0 → x` crosses at its start, until none does.

@@ -29,6 +29,17 @@
 //!   initial position adds `k I` to its diagonal.
 //! * Medium damping `C = damping × m` joins the diagonal; air drag stays
 //!   explicit in `f₀` (its Jacobian is small beside the mass at drape speeds).
+//! * Touching cloth (self-collision on): each cloth–cloth pair within
+//!   [`crate::cloth::TOUCH_REACH`] thicknesses at the end of the last step
+//!   ([`State::touching`]) is a spring along its contact normal `n`, rest
+//!   length the thickness, stiffness the fabric's stretch stiffness times
+//!   [`TOUCH_STIFFNESS`]: `k (w wᵀ) ⊗ (n nᵀ)` over its four particles (`w`
+//!   their weights in the contact point), applied matrix-free in the
+//!   product, its diagonal blocks in the preconditioner. Without it the
+//!   solve pulls a layer into the one it rests on every step and the cloth
+//!   stage pushes it back, storing strain that the next solve lets go
+//!   (two cloths stacked on a box: about 10 mJ a step, 2–4·10⁻³ J/kg at
+//!   rest; with it 2·10⁻⁶ J/kg).
 //! * Pins and contacts are constraints on `Δv` (BW98's filter): a pinned
 //!   particle gets none, a particle sliding on a face none into it (its
 //!   inward velocity removed), one that static friction holds none at all.
@@ -41,6 +52,7 @@
 //! Every sum is in a fixed order (the force gather's lists, fixed-chunk dot
 //! products): the same bits for any thread count.
 
+use crate::cloth::Touch;
 use crate::fabric::Friction;
 use crate::forces::Surroundings;
 
@@ -142,7 +154,29 @@ pub struct ImplicitScratch {
     curvature: Vec<DVec3>,
     /// The seams' joining times of the step (seam stencils act once joined).
     joined: Vec<Option<f64>>,
+    /// Touching cloth pairs of the step, and per particle its entries
+    /// `(pair, weight)`: `touch_entries[touch_starts[i]..touch_starts[i + 1]]`.
+    touch_pairs: Vec<TouchPair>,
+    touch_starts: Vec<u32>,
+    touch_entries: Vec<(u32, f64)>,
+    /// The contact springs' stiffness of the step [N/m].
+    touch_stiffness: f64,
 }
+
+/// A touching pair in the solve: its spring's force at the step's start
+/// [N], the pair's closing speed along the normal at the start [m/s] (its
+/// weighted velocities), and the product workspace.
+#[derive(Clone, Copy, Debug)]
+struct TouchPair {
+    touch: Touch,
+    push: f64,
+    closing: f64,
+    product: f64,
+}
+
+/// The touching-cloth spring's stiffness [N/m] per unit of the fabric's
+/// larger stretch stiffness [N/m].
+const TOUCH_STIFFNESS: f64 = 1.0;
 
 /// The sparsity of the step's system, fixed by the mesh (built once per
 /// model): per particle, the columns of its membrane blocks (itself and its
@@ -404,6 +438,52 @@ pub(crate) fn integrate(
     s.filter.resize(n, Filter::Free);
     s.curvature.resize(model.bending.seam_of.len(), DVec3::ZERO);
     s.joined.clone_from(&state.seams_closed_at);
+    let k_touch = f.stretch_warp.max(f.stretch_weft) * TOUCH_STIFFNESS;
+    s.touch_stiffness = k_touch;
+    s.touch_pairs.clear();
+    s.touch_starts.clear();
+    s.touch_entries.clear();
+    if let Some(gap) = model.self_collision.as_ref().map(|c| c.thickness) {
+        let (x0, v0, touches) = (&state.positions, &state.velocities, &state.touching);
+        // Pairs still touching at the step's start: their push and
+        // approach speed along the normal.
+        for t in touches {
+            let d0: f64 = (0..4)
+                .map(|j| t.normal.dot(x0[t.ids[j] as usize]) * t.weights[j])
+                .sum();
+            if d0 > super::cloth::TOUCH_REACH * gap {
+                continue;
+            }
+            let closing: f64 = (0..4)
+                .map(|j| t.normal.dot(v0[t.ids[j] as usize]) * t.weights[j])
+                .sum();
+            s.touch_pairs.push(TouchPair {
+                touch: *t,
+                push: k_touch * (gap - d0).max(0.0),
+                closing,
+                product: 0.0,
+            });
+        }
+        let mut counts = vec![0u32; n + 1];
+        for t in &s.touch_pairs {
+            for &i in &t.touch.ids {
+                counts[i as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            counts[i + 1] += counts[i];
+        }
+        s.touch_entries.resize(counts[n] as usize, (0, 0.0));
+        let mut next = counts.clone();
+        for (k, t) in s.touch_pairs.iter().enumerate() {
+            for j in 0..4 {
+                let i = t.touch.ids[j] as usize;
+                s.touch_entries[next[i] as usize] = (k as u32, t.touch.weights[j]);
+                next[i] += 1;
+            }
+        }
+        s.touch_starts = counts;
+    }
 
     // Element blocks and −h² K v₀.
     let (k_u, k_v, k_s, damp) = (f.stretch_warp, f.stretch_weft, f.shear, f.stretch_damping);
@@ -491,6 +571,8 @@ pub(crate) fn integrate(
     {
         let (system, corner_rhs, curvature, seam_k) =
             (&s.system, &s.corner_rhs, &s.curvature, &s.seam_stiffness);
+        let (touch_starts, touch_entries, touch_pairs) =
+            (&s.touch_starts, &s.touch_entries, &s.touch_pairs);
         let (pattern, joined) = (&*pattern, &s.joined);
         s.b.par_iter_mut()
             .zip(s.preconditioner.par_iter_mut())
@@ -525,6 +607,17 @@ pub(crate) fn integrate(
                     let (va, vb) = (v0[a as usize], v0[b as usize]);
                     diag += DMat3::from_diagonal(DVec3::splat(k + l));
                     rhs -= (va - vb) * (k * sign) + (va + vb) * l;
+                }
+                // Touching cloth: a stiff spring along the contact normal.
+                if !touch_starts.is_empty() {
+                    let range = touch_starts[i] as usize..touch_starts[i + 1] as usize;
+                    for &(k, c) in &touch_entries[range] {
+                        let t = &touch_pairs[k as usize];
+                        let nrm = t.touch.normal;
+                        rhs += nrm * (c * (h * t.push - h2 * k_touch * t.closing));
+                        diag += DMat3::from_cols(nrm * nrm.x, nrm * nrm.y, nrm * nrm.z)
+                            * (h2 * k_touch * c * c);
+                    }
                 }
                 // A held particle's spring to its initial position.
                 let held = if around.hold { model.hold[i] } else { 0.0 };
@@ -722,6 +815,14 @@ fn multiply(
     if seam_stencils {
         seam_curvature(model, p, &s.joined, &mut s.curvature);
     }
+    let touch_k = s.touch_stiffness * h2;
+    for t in s.touch_pairs.iter_mut() {
+        t.product = (0..4)
+            .map(|j| t.touch.normal.dot(p[t.touch.ids[j] as usize]) * t.touch.weights[j])
+            .sum();
+    }
+    let (touch_starts, touch_entries, touch_pairs) =
+        (&s.touch_starts, &s.touch_entries, &s.touch_pairs);
     let pattern = s.pattern.as_ref().expect("the step built the pattern");
     let (system, curvature, seam_k) = (&s.system, &s.curvature, &s.seam_stiffness);
     let g = &model.gather;
@@ -755,6 +856,13 @@ fn multiply(
                 }
                 if hold {
                     sum += p[i] * (model.hold[i] * h2);
+                }
+                if !touch_starts.is_empty() {
+                    let range = touch_starts[i] as usize..touch_starts[i + 1] as usize;
+                    for &(k, c) in &touch_entries[range] {
+                        let t = &touch_pairs[k as usize];
+                        sum += t.touch.normal * (touch_k * c * t.product);
+                    }
                 }
                 *q = sum;
                 dot += p[i].dot(filter[i].apply(sum));

@@ -185,6 +185,12 @@ impl Simulation {
         if !s.contacts.iter().chain(&s.last_contacts).all(valid) {
             return Err("the checkpoint names object faces the scene does not have".into());
         }
+        if s.touching
+            .iter()
+            .any(|t| t.ids.iter().any(|&i| i as usize >= n))
+        {
+            return Err("the checkpoint names particles the scene does not have".into());
+        }
         self.state = c.state;
         if self.state.bands_closed_at.len() != self.model.seams.len() {
             // A checkpoint from before the seam bands: every band closed.

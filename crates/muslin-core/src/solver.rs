@@ -206,6 +206,7 @@ pub fn step(
             &mut state.positions,
             &mut state.velocities,
             &scratch.resting,
+            dt,
             &mut scratch.cloth,
             |i, x| {
                 let mut x = match detect_all(model, x0[i], x, thickness, contacts[i]).0 {
@@ -238,6 +239,22 @@ pub fn step(
             &mut state.velocities,
             &mut scratch.cloth,
             &mut r,
+        );
+        let mut sewing = vec![false; model.particle_count()];
+        for (k, pair) in model.seams.pairs.iter().enumerate() {
+            if state.seams_closed_at[model.seams.seam_of[k] as usize].is_none() {
+                for &i in pair {
+                    sewing[i as usize] = true;
+                }
+            }
+        }
+        cloth::record_touching(
+            model,
+            cloth,
+            &state.positions,
+            &scratch.cloth,
+            &sewing,
+            &mut state.touching,
         );
         report.cloth_contacts = r.contacts;
         report.cloth_held = r.held;

@@ -1,5 +1,6 @@
 //! What changes each step: positions, velocities, contacts.
 
+use crate::cloth::Touch;
 use crate::collision::Contact;
 use crate::model::Model;
 use glam::DVec3;
@@ -34,6 +35,11 @@ pub struct State {
     /// empty in a checkpoint from before the bands: every band closed.
     #[serde(default)]
     pub bands_closed_at: Vec<Option<f64>>,
+    /// The cloth–cloth pairs within the thickness at the end of the last
+    /// step (self-collision on; the next implicit step holds them apart,
+    /// [`crate::implicit`]); empty in a checkpoint from before them.
+    #[serde(default)]
+    pub touching: Vec<Touch>,
     /// Simulated time [s].
     pub time: f64,
     /// Steps taken.
@@ -51,6 +57,7 @@ impl Clone for State {
             contact_forces: self.contact_forces.clone(),
             seams_closed_at: self.seams_closed_at.clone(),
             bands_closed_at: self.bands_closed_at.clone(),
+            touching: self.touching.clone(),
             time: self.time,
             step: self.step,
         }
@@ -67,6 +74,7 @@ impl Clone for State {
         self.contact_forces.clone_from(&source.contact_forces);
         self.seams_closed_at.clone_from(&source.seams_closed_at);
         self.bands_closed_at.clone_from(&source.bands_closed_at);
+        self.touching.clone_from(&source.touching);
         self.time = source.time;
         self.step = source.step;
     }
@@ -84,6 +92,7 @@ impl State {
             contact_forces: vec![0.0; n],
             seams_closed_at: vec![None; model.seams.len()],
             bands_closed_at: vec![None; model.seams.len()],
+            touching: Vec::new(),
             time: 0.0,
             step: 0,
         }
