@@ -71,8 +71,8 @@ fn square_falling_on_a_sphere_folds_without_intersecting_itself() {
 }
 
 /// Two 0.5 m squares 2 cm apart (the top one offset by less than a
-/// spacing) dropped on a 0.3 m box, 2 s at 1/100 s.
-fn stack_on_box() -> Simulation {
+/// spacing) dropped on a 0.3 m box, `seconds` at 1/100 s.
+fn stack_on_box_for(seconds: f64) -> Simulation {
     let size = 0.5;
     let corner = |y| DVec3::new(-0.5 * size, y, 0.5 * size);
     let pieces = vec![
@@ -86,7 +86,31 @@ fn stack_on_box() -> Simulation {
         ),
     ];
     let bx = shapes::box_mesh(DVec3::splat(0.3), DVec3::new(0.0, 0.15, 0.0));
-    simulate(pieces, bx, true, 1.0 / 100.0, 2.0)
+    simulate(pieces, bx, true, 1.0 / 100.0, seconds)
+}
+
+fn stack_on_box() -> Simulation {
+    stack_on_box_for(2.0)
+}
+
+/// The touching pairs the next implicit step holds apart are part of the
+/// state: a stack checkpointed while its layers touch resumes to the bits
+/// of the run that went straight on.
+#[test]
+fn a_stack_restored_from_a_checkpoint_continues_to_the_same_bits() {
+    let mut straight = stack_on_box_for(1.2);
+    let saved = straight.checkpoint();
+    assert!(
+        saved.state.touching.len() > 100,
+        "the layers touch: {} pairs",
+        saved.state.touching.len()
+    );
+    straight.run(30, |_| {});
+    let mut resumed = stack_on_box_for(0.0);
+    resumed.restore(saved).unwrap();
+    resumed.run(30, |_| {});
+    assert_eq!(resumed.state.step, straight.state.step);
+    assert_eq!(resumed.state.hash(), straight.state.hash());
 }
 
 /// No cloth through cloth, nothing inside the box, the top layer over the
