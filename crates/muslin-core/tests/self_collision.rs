@@ -175,13 +175,14 @@ fn two_stacked_cloths_on_a_box_keep_their_order() {
     );
 }
 
-/// At rest for another second: the kinetic energy stays a tenth of the
-/// settling threshold (10⁻⁴ J/kg) and no particle reaches 0.2 m/s. Before
+/// At rest for another second: the kinetic energy averages under half the
+/// settling threshold (10⁻⁴ J/kg) and no particle reaches 0.3 m/s. Before
 /// the touching pairs became springs in the implicit solve, the cloth
 /// stage's pushes stored about 10 mJ of strain a step that the next solve
-/// let go: 2–4·10⁻³ J/kg and 0.63 m/s, where one cloth alone has about
-/// 10⁻⁵ J/kg. What is left (0.02 m/s typical, 0.07 m/s at most) is at the
-/// box's vertical edges, where a single cloth moves as much.
+/// let go: 3–5·10⁻³ J/kg and 0.63 m/s. With the springs at 0.3–3 times the
+/// fabric's stiffness: 1.5·10⁻⁶–2.4·10⁻⁵ J/kg and 0.07–0.28 m/s (1.5·10⁻⁶
+/// and 0.067 at 1), at the box's vertical edges, where one cloth alone
+/// moves as much (docs/benchmarks.md, "Touching cloth as springs").
 #[test]
 fn two_stacked_cloths_on_a_box_rest_without_jitter() {
     let mut sim = stack_on_box();
@@ -208,9 +209,9 @@ fn two_stacked_cloths_on_a_box_rest_without_jitter() {
     println!(
         "at rest: mean kinetic energy {energy:.2e} J/kg, fastest {fastest:.3} m/s at {where_:?}"
     );
-    assert!(energy < 1e-5, "the stack jitters: {energy:.2e} J/kg");
+    assert!(energy < 5e-5, "the stack jitters: {energy:.2e} J/kg");
     assert!(
-        fastest < 0.2,
+        fastest < 0.3,
         "the stack jitters: {fastest} m/s (particle, position, step: {where_:?})"
     );
     assert_eq!(sim.self_intersections(), 0);
