@@ -38,8 +38,8 @@
 //!   product, its diagonal blocks in the preconditioner. Without it the
 //!   solve pulls a layer into the one it rests on every step and the cloth
 //!   stage pushes it back, storing strain that the next solve lets go
-//!   (two cloths stacked on a box: about 10 mJ a step, 2–4·10⁻³ J/kg at
-//!   rest; with it 2·10⁻⁶ J/kg).
+//!   (two cloths stacked on a box: about 10 mJ a step, 3–5·10⁻³ J/kg at
+//!   rest; with it 1.5·10⁻⁶ J/kg).
 //! * Pins and contacts are constraints on `Δv` (BW98's filter): a pinned
 //!   particle gets none, a particle sliding on a face none into it (its
 //!   inward velocity removed), one that static friction holds none at all.
@@ -176,7 +176,7 @@ struct TouchPair {
 
 /// The touching-cloth spring's stiffness [N/m] per unit of the fabric's
 /// larger stretch stiffness [N/m].
-const TOUCH_STIFFNESS: f64 = 1.0;
+pub const TOUCH_STIFFNESS: f64 = 1.0;
 
 /// The sparsity of the step's system, fixed by the mesh (built once per
 /// model): per particle, the columns of its membrane blocks (itself and its
