@@ -399,6 +399,17 @@ pub struct Touch {
     pub normal: DVec3,
 }
 
+impl Touch {
+    /// `Σ_j w_j n · p_j` over the pair's particles: the contact's distance
+    /// along its normal for positions, its closing rate for velocities.
+    #[inline]
+    pub fn along(&self, p: &[DVec3]) -> f64 {
+        (0..4)
+            .map(|j| self.normal.dot(p[self.ids[j] as usize]) * self.weights[j])
+            .sum()
+    }
+}
+
 /// Workspace of the stage.
 #[derive(Clone, Debug, Default)]
 pub struct ClothScratch {

@@ -52,7 +52,7 @@
 //! Every sum is in a fixed order (the force gather's lists, fixed-chunk dot
 //! products): the same bits for any thread count.
 
-use crate::cloth::Touch;
+use crate::cloth::{Touch, TOUCH_REACH};
 use crate::fabric::Friction;
 use crate::forces::Surroundings;
 
@@ -448,19 +448,14 @@ pub(crate) fn integrate(
         // Pairs still touching at the step's start: their push and
         // approach speed along the normal.
         for t in touches {
-            let d0: f64 = (0..4)
-                .map(|j| t.normal.dot(x0[t.ids[j] as usize]) * t.weights[j])
-                .sum();
-            if d0 > super::cloth::TOUCH_REACH * gap {
+            let d0 = t.along(x0);
+            if d0 > TOUCH_REACH * gap {
                 continue;
             }
-            let closing: f64 = (0..4)
-                .map(|j| t.normal.dot(v0[t.ids[j] as usize]) * t.weights[j])
-                .sum();
             s.touch_pairs.push(TouchPair {
                 touch: *t,
                 push: k_touch * (gap - d0).max(0.0),
-                closing,
+                closing: t.along(v0),
                 product: 0.0,
             });
         }
@@ -615,8 +610,7 @@ pub(crate) fn integrate(
                         let t = &touch_pairs[k as usize];
                         let nrm = t.touch.normal;
                         rhs += nrm * (c * (h * t.push - h2 * k_touch * t.closing));
-                        diag += DMat3::from_cols(nrm * nrm.x, nrm * nrm.y, nrm * nrm.z)
-                            * (h2 * k_touch * c * c);
+                        diag += outer(nrm, nrm) * (h2 * k_touch * c * c);
                     }
                 }
                 // A held particle's spring to its initial position.
@@ -817,9 +811,7 @@ fn multiply(
     }
     let touch_k = s.touch_stiffness * h2;
     for t in s.touch_pairs.iter_mut() {
-        t.product = (0..4)
-            .map(|j| t.touch.normal.dot(p[t.touch.ids[j] as usize]) * t.touch.weights[j])
-            .sum();
+        t.product = t.touch.along(p);
     }
     let (touch_starts, touch_entries, touch_pairs) =
         (&s.touch_starts, &s.touch_entries, &s.touch_pairs);
