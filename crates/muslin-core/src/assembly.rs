@@ -14,9 +14,10 @@
 //!
 //! Edges labelled as where the garment sits on the body ([`HELD_LABELS`]:
 //! GarmentCode's `lower_interface`, the waist of a skirt or trousers, and
-//! `strapless_top`) are held where they were placed while the garment is
-//! sewn ([`crate::seam::Sewing::hold`]), as GarmentCode's own simulator
-//! holds them: the pieces sewn to a waist come to it, not it to them.
+//! `strapless_top`) are held at the height they were placed at while the
+//! garment is sewn ([`crate::seam::Sewing::hold`]), as GarmentCode's own
+//! simulator holds them: the pieces sewn to a waist come to it, not it to
+//! them, while the waist closes round the body.
 
 use crate::pattern::{EdgeRef, Pattern, PatternError};
 use crate::piece::{Contour, Piece};

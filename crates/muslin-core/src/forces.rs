@@ -9,6 +9,7 @@
 //! particle then sums its own entries in a fixed order. No atomics, no
 //! order-dependent float sums: the same bits for any thread count.
 
+use crate::collision::CollisionObject;
 use crate::fabric::{Friction, AIR_DENSITY};
 use crate::model::Model;
 use crate::seam::PairForce;
@@ -98,13 +99,39 @@ impl Surroundings<'static> {
 /// where the cloth rests on it.
 pub const ROUTE_CLEARANCE: f64 = 0.01;
 
+/// How many directions round a routed seam's line look for its way out of
+/// the object ([`seam_targets`]).
+pub const ROUTE_DIRECTIONS: usize = 8;
+
+/// How far those rays look [m].
+pub const ROUTE_REACH: f64 = 0.5;
+
+/// What a turn between neighbouring pairs' directions costs a seam's route,
+/// in metres of way, times `1 − cos` of the angle ([`seam_targets`]): a
+/// half turn costs 0.2 m, so a strap's end does not leave the rest of the
+/// strap for a few centimetres' shorter way, while a seam round an arm
+/// turns with it (an eighth of a turn costs 3 cm).
+pub const ROUTE_TURN: f64 = 0.1;
+
 /// Where each open seam pair meets while sewing when the straight line
 /// between its two particles passes through a closed object (its midpoint
-/// is inside): the object's surface point nearest that midpoint, moved
-/// [`ROUTE_CLEARANCE`] out; None where the line is clear, and an empty
-/// `out` outside the sewing stage. A strap placed in front of a shoulder
-/// and its partner behind it then meet on top of the shoulder, where a
-/// tailor sews them, instead of being dragged under the arm.
+/// is inside): where a ray from the midpoint, square to the line, leaves
+/// the object, moved [`ROUTE_CLEARANCE`] on. Each seam picks, for each such
+/// pair, one of [`ROUTE_DIRECTIONS`] directions at even angles round the
+/// seam's mean line, the choice that makes the ways from one particle over
+/// the meeting point to the other shortest in sum, a turn between
+/// neighbouring pairs costing [`ROUTE_TURN`] (a shortest path over the
+/// pairs in order). None where the line is clear, and an empty `out`
+/// outside the sewing stage. A strap placed in front of a shoulder and its
+/// partner behind it then meet on top of the shoulder, where a tailor sews
+/// them, instead of being dragged under the arm. (Routed to the surface
+/// point nearest the midpoint, the straps of GarmentCode's dress_pencil met
+/// on the chest, whose surface lies along the strap rather than across it,
+/// slid off the shoulders under the arms and the dress sank 20 cm; routed
+/// pair by pair across the line, the jumpsuit's strap ends beside the arm
+/// went under it: docs/benchmarks.md, "Routing seams over the shoulder".)
+/// A pair whose chosen ray leaves no object within [`ROUTE_REACH`] meets
+/// at the surface point nearest its midpoint.
 pub fn seam_targets(
     model: &Model,
     positions: &[DVec3],
@@ -117,21 +144,105 @@ pub fn seam_targets(
     if !seams.sewing(time, seams_closed_at) || !model.objects.iter().any(|o| o.closed) {
         return;
     }
-    seams
-        .pairs
-        .par_iter()
-        .zip(&seams.seam_of)
-        .map(|([a, b], &s)| {
-            if seams_closed_at[s as usize].is_some() {
-                return None;
+    let routes: Vec<Vec<Option<DVec3>>> = (0..seams.len())
+        .into_par_iter()
+        .map(|s| {
+            let pairs = &seams.pairs[seams.starts[s] as usize..seams.starts[s + 1] as usize];
+            if seams_closed_at[s].is_some() {
+                vec![None; pairs.len()]
+            } else {
+                route_seam(model, positions, pairs)
             }
-            let mid = (positions[*a as usize] + positions[*b as usize]) * 0.5;
-            let object = model.objects.iter().find(|o| o.contains(mid))?;
+        })
+        .collect();
+    out.extend(routes.into_iter().flatten());
+}
+
+/// One open seam's meeting points ([`seam_targets`]).
+fn route_seam(model: &Model, positions: &[DVec3], pairs: &[[u32; 2]]) -> Vec<Option<DVec3>> {
+    const N: usize = ROUTE_DIRECTIONS;
+    let ends = |[a, b]: [u32; 2]| (positions[a as usize], positions[b as usize]);
+    let inside: Vec<Option<&CollisionObject>> = pairs
+        .iter()
+        .map(|&p| {
+            let (xa, xb) = ends(p);
+            model.objects.iter().find(|o| o.contains((xa + xb) * 0.5))
+        })
+        .collect();
+    if inside.iter().all(Option::is_none) {
+        return vec![None; pairs.len()];
+    }
+    let along: DVec3 = pairs
+        .iter()
+        .zip(&inside)
+        .filter(|(_, o)| o.is_some())
+        .map(|(&p, _)| {
+            let (xa, xb) = ends(p);
+            (xb - xa).normalize_or_zero()
+        })
+        .sum();
+    let (u, v) = along.normalize_or(DVec3::Y).any_orthonormal_pair();
+    let angle = |k: usize| std::f64::consts::TAU * k as f64 / N as f64;
+    let dirs: [DVec3; N] = std::array::from_fn(|k| u * angle(k).cos() + v * angle(k).sin());
+    // Per pair and direction: the way over the meeting point, and the point.
+    let hits: Vec<[Option<(f64, DVec3)>; N]> = pairs
+        .iter()
+        .zip(&inside)
+        .map(|(&p, object)| {
+            let Some(object) = object else {
+                return [None; N];
+            };
+            let (xa, xb) = ends(p);
+            let (mid, d) = ((xa + xb) * 0.5, (xb - xa).normalize_or_zero());
+            dirs.map(|w| {
+                let dir = (w - d * d.dot(w)).try_normalize()?;
+                let t = object.ray_distance(mid, dir, ROUTE_REACH)?;
+                let q = mid + dir * (t + ROUTE_CLEARANCE);
+                Some(((q - xa).length() + (q - xb).length(), q))
+            })
+        })
+        .collect();
+    // A miss costs more than any way found; a pair outside costs nothing.
+    let miss = 4.0 * ROUTE_REACH;
+    let cost = |p: usize, k: usize| match (inside[p], hits[p][k]) {
+        (None, _) => 0.0,
+        (Some(_), Some((way, _))) => way,
+        (Some(_), None) => miss,
+    };
+    let turn = |j: usize, k: usize| ROUTE_TURN * (1.0 - (angle(j) - angle(k)).cos());
+    let argmin = |f: &dyn Fn(usize) -> f64| {
+        (0..N)
+            .map(|j| (j, f(j)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("N > 0")
+    };
+    let mut total: [f64; N] = std::array::from_fn(|k| cost(0, k));
+    let mut came_from: Vec<[usize; N]> = Vec::with_capacity(pairs.len());
+    for p in 1..pairs.len() {
+        let step: [(usize, f64); N] = std::array::from_fn(|k| argmin(&|j| total[j] + turn(j, k)));
+        came_from.push(step.map(|(j, _)| j));
+        total = std::array::from_fn(|k| step[k].1 + cost(p, k));
+    }
+    let mut k = argmin(&|j| total[j]).0;
+    let mut chosen = vec![0; pairs.len()];
+    for p in (0..pairs.len()).rev() {
+        chosen[p] = k;
+        if p > 0 {
+            k = came_from[p - 1][k];
+        }
+    }
+    (0..pairs.len())
+        .map(|p| {
+            let object = inside[p]?;
+            if let Some((_, q)) = hits[p][chosen[p]] {
+                return Some(q);
+            }
+            let (xa, xb) = ends(pairs[p]);
+            let mid = (xa + xb) * 0.5;
             let q = object.closest_in_rings(mid, &[0.02, 0.05, 0.1, 0.2, 0.5])?;
             Some(q + (q - mid).normalize_or_zero() * ROUTE_CLEARANCE)
         })
-        .with_min_len(256)
-        .collect_into_vec(out);
+        .collect()
 }
 
 /// Computes the total force on each particle [N] into `forces` in
@@ -242,7 +353,8 @@ pub fn compute_forces(
                 sum += pull.force * sign + pull.lift;
             }
             if hold {
-                sum -= (positions[i] - model.initial_positions[i]) * model.hold[i];
+                let up = model.hold_axis();
+                sum -= up * (up.dot(positions[i] - model.initial_positions[i]) * model.hold[i]);
             }
             *f = sum;
         });

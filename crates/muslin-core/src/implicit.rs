@@ -615,8 +615,9 @@ pub(crate) fn integrate(
                 }
                 // A held particle's spring to its initial position.
                 let held = if around.hold { model.hold[i] } else { 0.0 };
-                rhs -= v0[i] * (held * h2);
-                diag += DMat3::from_diagonal(DVec3::splat((bend + held) * h2));
+                let up = model.hold_axis();
+                rhs -= up * (up.dot(v0[i]) * held * h2);
+                diag += DMat3::from_diagonal(DVec3::splat(bend * h2)) + outer(up, up) * (held * h2);
                 *p = diag.inverse();
                 let v = v0[i];
                 let w = model.inverse_mass[i];
@@ -847,7 +848,8 @@ fn multiply(
                         * h2;
                 }
                 if hold {
-                    sum += p[i] * (model.hold[i] * h2);
+                    let up = model.hold_axis();
+                    sum += up * (up.dot(p[i]) * model.hold[i] * h2);
                 }
                 if !touch_starts.is_empty() {
                     let range = touch_starts[i] as usize..touch_starts[i + 1] as usize;

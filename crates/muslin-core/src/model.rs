@@ -222,12 +222,23 @@ pub struct Model {
     /// Particles placed inside a closed object and moved out of it at build.
     pub pushed_out: usize,
     /// Per particle, the stiffness [N/m] of the spring that holds it at its
-    /// initial position while seams are open ([`Sewing::hold`]); 0 for one
-    /// not held, empty when none is.
+    /// initial height while seams are open ([`Sewing::hold`],
+    /// [`Model::hold_axis`]); 0 for one not held, empty when none is.
     pub hold: Vec<f64>,
 }
 
 impl Model {
+    /// The direction a held particle is held along: up, against gravity (Y
+    /// without gravity). Only its height is held; across, a held waist is
+    /// free to wrap round the body as its side seams close (held in all
+    /// three directions, GarmentCode's dress_pencil kept its skirt's waist
+    /// corners 38 cm apart until the sewing stage ended, and the bodice
+    /// sewn to them sank 23 cm off the shoulders: docs/benchmarks.md,
+    /// "Holding a waist by its height").
+    pub fn hold_axis(&self) -> DVec3 {
+        (-self.gravity).try_normalize().unwrap_or(DVec3::Y)
+    }
+
     pub fn particle_count(&self) -> usize {
         self.mass.len()
     }
@@ -335,7 +346,7 @@ pub struct ModelBuilder {
     pub gravity: Option<DVec3>,
     pub seams: Vec<SeamSpec>,
     pub sewing: Sewing,
-    /// Outline points held where they were placed while sewing
+    /// Outline points held at the height they were placed at while sewing
     /// ([`Sewing::hold`]).
     pub held: Vec<OutlinePoint>,
     /// Cloth against cloth: off when None.

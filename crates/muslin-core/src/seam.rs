@@ -115,10 +115,12 @@ pub struct Sewing {
     /// 60–150 mm open).
     pub gather: bool,
     /// The particles the builder is given to hold ([`crate::ModelBuilder::held`]:
-    /// a pattern's waist, [`crate::assembly::HELD_LABELS`]) are held where
-    /// they were placed while seams are open, each by a spring as stiff as
-    /// a closed seam's pair. Off: a waist sewn to heavier pieces is pulled
-    /// to them (measured: a waistband 11 cm down onto the hips).
+    /// a pattern's waist, [`crate::assembly::HELD_LABELS`]) are held at
+    /// the height they were placed at while seams are open, each by a
+    /// spring as stiff as a closed seam's pair ([`crate::Model::hold_axis`]:
+    /// across, the waist is free to close round the body). Off: a waist
+    /// sewn to heavier pieces is pulled to them (measured: a waistband 11 cm
+    /// down onto the hips).
     pub hold: bool,
     /// A joined seam bends as the cloth beside it: stencils across its line
     /// (`model::add_seam_bending`). Off: a seam is a free hinge. Off by

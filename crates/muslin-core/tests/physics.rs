@@ -531,6 +531,79 @@ fn a_held_waist_stays_where_it_was_placed_while_the_skirt_is_sewn_to_it() {
     assert!(free > 0.02, "the free band moved only {:.1} mm", 1e3 * free);
 }
 
+/// A skirt's front and back, their waists (top edges) labelled
+/// `lower_interface`, hung 20 cm apart and sewn at both sides: the held
+/// waist keeps its height while its corners come together, so both side
+/// seams close. Held in all three directions, the waist corners stayed
+/// 20 cm apart until the sewing stage ended (regression: GarmentCode's
+/// dress_pencil, whose bodice, sewn to such a waist, sank off the
+/// shoulders meanwhile).
+#[test]
+fn a_held_waist_keeps_its_height_but_wraps_as_its_side_seams_close() {
+    use muslin_core::assembly::assemble;
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::solver::Integrator;
+    let panel = |name: &str| {
+        let mut p = Panel::rectangle(name, 0.3, 0.2);
+        p.edges[2].label = Some("lower_interface".into());
+        p
+    };
+    // Front edge 1 (its right side, bottom to top) to the back's edge 3
+    // (top to bottom): end meets start, top to top; the same at the left.
+    let side = |name: &str, a: usize, b: usize| Stitch {
+        name: name.into(),
+        a: EdgeRef { panel: 0, edge: a },
+        b: EdgeRef { panel: 1, edge: b },
+        right_wrong: false,
+    };
+    let pattern = Pattern {
+        panels: vec![panel("front"), panel("back")],
+        stitches: vec![side("right", 1, 3), side("left", 3, 1)],
+        ..Pattern::default()
+    };
+    let mut a = assemble(&pattern, 0.02).unwrap();
+    // The front facing +z at z = 10 cm, the back turned to face −z at
+    // z = −10 cm; waists at y = 1.0 m.
+    a.pieces[0].placement.position = DVec3::new(-0.15, 0.8, 0.1);
+    a.pieces[1].placement = Placement {
+        position: DVec3::new(0.15, 0.8, -0.1),
+        rotation: DQuat::from_rotation_y(std::f64::consts::PI),
+    };
+    let mut builder = ModelBuilder::new(Fabric::default());
+    builder.pieces = a.pieces;
+    builder.seams = a.seams;
+    builder.held = a.held;
+    let model = builder.build().unwrap();
+    let waist: Vec<usize> = (0..model.particle_count())
+        .filter(|&i| model.initial_positions[i].y > 0.999)
+        .collect();
+    let mut sim = Simulation::new(model, 1.0 / 60.0);
+    sim.integrator = Integrator::Implicit(ImplicitSettings::default());
+    // Weightless sewing until both seams join (at 0.25 m/s the 20 cm gaps
+    // close within 1 s; gravity comes on then, and nothing holds the skirt
+    // up).
+    for _ in 0..90 {
+        sim.step();
+        if sim.state.seams_closed_at.iter().all(Option::is_some) {
+            break;
+        }
+    }
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    for seam in sim.report().seams {
+        assert!(seam.gap_m < 0.01, "{seam:?}");
+    }
+    let drop = waist
+        .iter()
+        .map(|&i| (1.0 - sim.state.positions[i].y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        drop < 0.005,
+        "the waist moved {:.1} mm in height",
+        1e3 * drop
+    );
+}
+
 /// Two 20 cm square panels, the left one's right side (edge 1) sewn to
 /// the right one's left side (edge 3).
 fn side_by_side() -> muslin_core::pattern::Pattern {
@@ -638,8 +711,8 @@ fn an_open_seam_closes_at_the_closing_speed_not_in_one_step() {
 /// top, is sewn over the top (as a shoulder seam over the shoulder): the
 /// straight pull between the edges runs through the block and held them
 /// against its sides, 12 cm apart (regression: GarmentCodeData shoulder
-/// straps dragged through the shoulder to under the arm). Routed to the
-/// block's surface nearest its midpoint, the seam closes above the block.
+/// straps dragged through the shoulder to under the arm). Routed round the
+/// block, the seam closes above it.
 #[test]
 fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
     use muslin_core::assembly::assemble;
@@ -677,6 +750,66 @@ fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
     let mut sim = Simulation::new(model, 1.0 / 60.0);
     sim.integrator = Integrator::Implicit(ImplicitSettings::default());
     // Weightless sewing, then 1 s under gravity (the block holds it).
+    for _ in 0..90 {
+        sim.step();
+    }
+    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
+    let seam = &sim.report().seams[0];
+    assert!(seam.closed, "the seam over the block: {seam:?}");
+    for &[i, j] in &pairs {
+        for k in [i, j] {
+            let y = sim.state.positions[k as usize].y;
+            assert!(
+                y > 1.0,
+                "particle {k} of the seam at y = {y:.3} m, not over the block"
+            );
+        }
+    }
+    assert_eq!(sim.penetrations(), 0);
+}
+
+/// A seam over a thin block, its edges hung in front of and behind it 6 cm
+/// below its top: the block's surface nearest the straight line's
+/// midpoint is its front face, 3 cm away, which lies along the seam, not
+/// across it. Routed there, the back edge was dragged under the block
+/// (regression: GarmentCode's dress_pencil, whose shoulder straps slid off
+/// the shoulders under the arms). Routed across the line, the shortest way
+/// round, the seam closes over the top.
+#[test]
+fn a_seam_over_a_thin_body_is_routed_across_its_line_not_to_the_nearest_face() {
+    use muslin_core::assembly::assemble;
+    use muslin_core::implicit::ImplicitSettings;
+    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
+    use muslin_core::solver::Integrator;
+    let pattern = Pattern {
+        panels: vec![
+            Panel::rectangle("front", 0.2, 0.1),
+            Panel::rectangle("back", 0.2, 0.1),
+        ],
+        stitches: vec![Stitch {
+            name: "shoulder".into(),
+            a: EdgeRef { panel: 0, edge: 2 },
+            b: EdgeRef { panel: 1, edge: 2 },
+            right_wrong: false,
+        }],
+        ..Pattern::default()
+    };
+    let mut a = assemble(&pattern, 0.02).unwrap();
+    // Upright at z = ±6 cm, top edges at y = 0.94 m; the block 6 cm deep,
+    // its top at 1.0 m.
+    a.pieces[0].placement.position = DVec3::new(-0.1, 0.84, 0.06);
+    a.pieces[1].placement = Placement {
+        position: DVec3::new(0.1, 0.84, -0.06),
+        rotation: DQuat::from_rotation_y(std::f64::consts::PI),
+    };
+    let mut builder = ModelBuilder::new(Fabric::default());
+    builder.pieces = a.pieces;
+    builder.seams = a.seams;
+    let block = shapes::box_mesh(DVec3::new(0.3, 0.4, 0.06), DVec3::new(0.0, 0.8, 0.0));
+    let model = builder.object("block", block).build().unwrap();
+    let pairs = model.seams.pairs.clone();
+    let mut sim = Simulation::new(model, 1.0 / 60.0);
+    sim.integrator = Integrator::Implicit(ImplicitSettings::default());
     for _ in 0..90 {
         sim.step();
     }

@@ -271,6 +271,22 @@ impl CollisionObject {
         false
     }
 
+    /// How far a ray from `p` along the unit `dir` runs to the first face
+    /// it meets within `reach` [m] (from inside a closed object: where it
+    /// leaves it).
+    pub fn ray_distance(&self, p: DVec3, dir: DVec3, reach: f64) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        self.grid
+            .for_each_face_near(&Aabb::from_points([p, p + dir * reach]), |f| {
+                if let Some((t, _)) = raycast_face(&self.faces[f as usize], p, dir) {
+                    if t <= reach && best.is_none_or(|b| t < b) {
+                        best = Some(t);
+                    }
+                }
+            });
+        best
+    }
+
     /// The nearest point of the object's faces within `radius` [m] of `p`.
     pub fn closest_within(&self, p: DVec3, radius: f64) -> Option<DVec3> {
         self.nearest_face_within(p, radius).map(|(_, q)| q)
