@@ -17,7 +17,11 @@
 //! `strapless_top`) are held at the height they were placed at while the
 //! garment is sewn ([`crate::seam::Sewing::hold`]), as GarmentCode's own
 //! simulator holds them: the pieces sewn to a waist come to it, not it to
-//! them, while the waist closes round the body.
+//! them, while the waist closes round the body. Only free edges are held:
+//! a waist sewn to a bodice (a dress's skirt, a jumpsuit's trousers) hangs
+//! from the bodice, which sits on the shoulders (held, GarmentCode's
+//! dress_pencil pulled its bodice down off the shoulders to the skirt's
+//! placed waist, and its jumpsuit hung 6 cm low).
 
 use crate::pattern::{EdgeRef, Pattern, PatternError};
 use crate::piece::{Contour, Piece};
@@ -227,6 +231,7 @@ pub fn assemble_with(
                 .label
                 .as_deref()
                 .is_some_and(|l| HELD_LABELS.contains(&l))
+                && !counts.contains_key(&(p, e))
             {
                 // The edge's points and its end point (the next edge's first).
                 for point in starts[e]..=starts[e + 1] {

@@ -113,25 +113,32 @@ pub const ROUTE_REACH: f64 = 0.5;
 /// turns with it (an eighth of a turn costs 3 cm).
 pub const ROUTE_TURN: f64 = 0.1;
 
+/// How much shorter a seam's way counts for going up over the object
+/// rather than across, and longer for going under it [m] ([`seam_targets`]):
+/// a garment hangs from the top of the body.
+pub const ROUTE_RISE: f64 = 0.05;
+
 /// Where each open seam pair meets while sewing when the straight line
 /// between its two particles passes through a closed object (its midpoint
-/// is inside): where a ray from the midpoint, square to the line, leaves
-/// the object, moved [`ROUTE_CLEARANCE`] on. Each seam picks, for each such
-/// pair, one of [`ROUTE_DIRECTIONS`] directions at even angles round the
-/// seam's mean line, the choice that makes the ways from one particle over
-/// the meeting point to the other shortest in sum, a turn between
-/// neighbouring pairs costing [`ROUTE_TURN`] (a shortest path over the
-/// pairs in order). None where the line is clear, and an empty `out`
-/// outside the sewing stage. A strap placed in front of a shoulder and its
-/// partner behind it then meet on top of the shoulder, where a tailor sews
-/// them, instead of being dragged under the arm. (Routed to the surface
-/// point nearest the midpoint, the straps of GarmentCode's dress_pencil met
-/// on the chest, whose surface lies along the strap rather than across it,
-/// slid off the shoulders under the arms and the dress sank 20 cm; routed
-/// pair by pair across the line, the jumpsuit's strap ends beside the arm
-/// went under it: docs/benchmarks.md, "Routing seams over the shoulder".)
-/// A pair whose chosen ray leaves no object within [`ROUTE_REACH`] meets
-/// at the surface point nearest its midpoint.
+/// is inside), moved [`ROUTE_CLEARANCE`] out of it: the surface point
+/// nearest the midpoint, unless the way from one particle over it to the
+/// other still runs through the object (the midpoint of either leg is
+/// inside), or where a ray from the midpoint, square to the line, leaves
+/// the object, one of [`ROUTE_DIRECTIONS`] at even angles round the seam's
+/// mean line. Each seam picks one of these for each such pair, the choice
+/// that makes the ways over them shortest in sum, a way up over the object
+/// counting [`ROUTE_RISE`] shorter and one under it as much longer, a turn
+/// between neighbouring pairs' directions costing [`ROUTE_TURN`] (a
+/// shortest path over the pairs in order). None where the line is clear, and an empty
+/// `out` outside the sewing stage. A strap placed in front of a shoulder
+/// and its partner behind it then meet on top of the shoulder, where a
+/// tailor sews them, instead of being dragged under the arm. (Routed to
+/// the nearest surface point alone, the straps of GarmentCode's
+/// dress_pencil met on the chest, through the body from the back, slid off
+/// the shoulders under the arms and the dress sank 20 cm; routed pair by
+/// pair, the jumpsuit's strap ends beside the arm went under it; without
+/// the preference for the way up, one of its seams stayed 6 mm open at
+/// 2 cm: docs/benchmarks.md, "Routing seams over the shoulder".)
 pub fn seam_targets(
     model: &Model,
     positions: &[DVec3],
@@ -158,9 +165,19 @@ pub fn seam_targets(
     out.extend(routes.into_iter().flatten());
 }
 
+/// A way a routed seam pair may take ([`seam_targets`]): its length [m],
+/// the meeting point, and the unit direction to it from the midpoint.
+#[derive(Clone, Copy)]
+struct Way {
+    length: f64,
+    meet: DVec3,
+    dir: DVec3,
+}
+
 /// One open seam's meeting points ([`seam_targets`]).
 fn route_seam(model: &Model, positions: &[DVec3], pairs: &[[u32; 2]]) -> Vec<Option<DVec3>> {
-    const N: usize = ROUTE_DIRECTIONS;
+    // The square rays, then the nearest point.
+    const N: usize = ROUTE_DIRECTIONS + 1;
     let ends = |[a, b]: [u32; 2]| (positions[a as usize], positions[b as usize]);
     let inside: Vec<Option<&CollisionObject>> = pairs
         .iter()
@@ -182,34 +199,54 @@ fn route_seam(model: &Model, positions: &[DVec3], pairs: &[[u32; 2]]) -> Vec<Opt
         })
         .sum();
     let (u, v) = along.normalize_or(DVec3::Y).any_orthonormal_pair();
-    let angle = |k: usize| std::f64::consts::TAU * k as f64 / N as f64;
-    let dirs: [DVec3; N] = std::array::from_fn(|k| u * angle(k).cos() + v * angle(k).sin());
-    // Per pair and direction: the way over the meeting point, and the point.
-    let hits: Vec<[Option<(f64, DVec3)>; N]> = pairs
+    let square: [DVec3; ROUTE_DIRECTIONS] = std::array::from_fn(|k| {
+        let angle = std::f64::consts::TAU * k as f64 / ROUTE_DIRECTIONS as f64;
+        u * angle.cos() + v * angle.sin()
+    });
+    // Per pair: its ways, and the nearest point whether clear or not.
+    let ways: Vec<([Option<Way>; N], Option<DVec3>)> = pairs
         .iter()
         .zip(&inside)
         .map(|(&p, object)| {
+            let mut ways = [None; N];
             let Some(object) = object else {
-                return [None; N];
+                return (ways, None);
             };
             let (xa, xb) = ends(p);
             let (mid, d) = ((xa + xb) * 0.5, (xb - xa).normalize_or_zero());
-            dirs.map(|w| {
-                let dir = (w - d * d.dot(w)).try_normalize()?;
-                let t = object.ray_distance(mid, dir, ROUTE_REACH)?;
-                let q = mid + dir * (t + ROUTE_CLEARANCE);
-                Some(((q - xa).length() + (q - xb).length(), q))
-            })
+            let way = |dir: DVec3, t: f64| {
+                let meet = mid + dir * (t + ROUTE_CLEARANCE);
+                Way {
+                    length: (meet - xa).length() + (meet - xb).length(),
+                    meet,
+                    dir,
+                }
+            };
+            for (w, s) in ways.iter_mut().zip(square) {
+                *w = (s - d * d.dot(s)).try_normalize().and_then(|dir| {
+                    let t = object.ray_distance(mid, dir, ROUTE_REACH)?;
+                    Some(way(dir, t))
+                });
+            }
+            let nearest = object
+                .closest_in_rings(mid, &[0.02, 0.05, 0.1, 0.2, 0.5])
+                .map(|q| way((q - mid).normalize_or_zero(), (q - mid).length()));
+            ways[N - 1] = nearest.filter(|w| {
+                !object.contains((xa + w.meet) * 0.5) && !object.contains((xb + w.meet) * 0.5)
+            });
+            (ways, nearest.map(|w| w.meet))
         })
         .collect();
     // A miss costs more than any way found; a pair outside costs nothing.
     let miss = 4.0 * ROUTE_REACH;
-    let cost = |p: usize, k: usize| match (inside[p], hits[p][k]) {
+    let up = model.hold_axis();
+    let cost = |p: usize, k: usize| match (inside[p], ways[p].0[k]) {
         (None, _) => 0.0,
-        (Some(_), Some((way, _))) => way,
+        (Some(_), Some(w)) => w.length - ROUTE_RISE * w.dir.dot(up),
         (Some(_), None) => miss,
     };
-    let turn = |j: usize, k: usize| ROUTE_TURN * (1.0 - (angle(j) - angle(k)).cos());
+    let dir = |p: usize, k: usize| ways[p].0[k].map_or(DVec3::ZERO, |w| w.dir);
+    let turn = |p: usize, j: usize, k: usize| ROUTE_TURN * (1.0 - dir(p - 1, j).dot(dir(p, k)));
     let argmin = |f: &dyn Fn(usize) -> f64| {
         (0..N)
             .map(|j| (j, f(j)))
@@ -219,7 +256,8 @@ fn route_seam(model: &Model, positions: &[DVec3], pairs: &[[u32; 2]]) -> Vec<Opt
     let mut total: [f64; N] = std::array::from_fn(|k| cost(0, k));
     let mut came_from: Vec<[usize; N]> = Vec::with_capacity(pairs.len());
     for p in 1..pairs.len() {
-        let step: [(usize, f64); N] = std::array::from_fn(|k| argmin(&|j| total[j] + turn(j, k)));
+        let step: [(usize, f64); N] =
+            std::array::from_fn(|k| argmin(&|j| total[j] + turn(p, j, k)));
         came_from.push(step.map(|(j, _)| j));
         total = std::array::from_fn(|k| step[k].1 + cost(p, k));
     }
@@ -233,14 +271,9 @@ fn route_seam(model: &Model, positions: &[DVec3], pairs: &[[u32; 2]]) -> Vec<Opt
     }
     (0..pairs.len())
         .map(|p| {
-            let object = inside[p]?;
-            if let Some((_, q)) = hits[p][chosen[p]] {
-                return Some(q);
-            }
-            let (xa, xb) = ends(pairs[p]);
-            let mid = (xa + xb) * 0.5;
-            let q = object.closest_in_rings(mid, &[0.02, 0.05, 0.1, 0.2, 0.5])?;
-            Some(q + (q - mid).normalize_or_zero() * ROUTE_CLEARANCE)
+            inside[p]?;
+            let (ways, nearest) = &ways[p];
+            ways[chosen[p]].map(|w| w.meet).or(*nearest)
         })
         .collect()
 }

@@ -118,7 +118,8 @@ pub struct Sewing {
     /// a pattern's waist, [`crate::assembly::HELD_LABELS`]) are held at
     /// the height they were placed at while seams are open, each by a
     /// spring as stiff as a closed seam's pair ([`crate::Model::hold_axis`]:
-    /// across, the waist is free to close round the body). Off: a waist
+    /// across, the waist is free to close round the body); only edges no
+    /// stitch sews are given ([`crate::assembly`]). Off: a waist
     /// sewn to heavier pieces is pulled to them (measured: a waistband 11 cm
     /// down onto the hips).
     pub hold: bool,

@@ -880,3 +880,79 @@ fn the_inside_test_agrees_with_every_face_whatever_ray_it_casts() {
     }
     assert!(inside > n / 5 && inside < n, "{inside} of {n} inside");
 }
+
+/// The ray walk through the grid's cells (seam routing's way out of the
+/// body) finds the same nearest face as a ray tested against every face of
+/// the dress form, from points through its whole box, in directions of
+/// every sign and along the axes, and finds none beyond its reach.
+#[test]
+fn the_ray_walk_finds_the_nearest_face_as_every_face_does() {
+    use muslin_core::GridSpec;
+    let m = shapes::DressFormMeasurements::standard(shapes::StandardSize::Eu38);
+    // Fine faces in the automatic grid, and coarse faces in a fine grid
+    // (each face in many cells, hit far beyond the first that lists it).
+    for (faces, grid) in [(8000, GridSpec::Auto), (600, GridSpec::Fixed([24, 48, 24]))] {
+        check_ray_walk(&shapes::dress_form(&m, faces), grid);
+    }
+}
+
+fn check_ray_walk(mesh: &TriMesh, grid: muslin_core::GridSpec) {
+    use muslin_core::collision::CollisionObject;
+    let object = CollisionObject::new("form", mesh, grid, 0.002, 0.01);
+    let nearest = |p: DVec3, dir: DVec3| {
+        (0..mesh.triangles.len())
+            .filter_map(|t| {
+                let [a, b, c] = mesh.triangle(t);
+                let (e1, e2) = (b - a, c - a);
+                let q = dir.cross(e2);
+                let det = e1.dot(q);
+                if det.abs() < 1e-18 {
+                    return None;
+                }
+                let s = p - a;
+                let (u, r) = (s.dot(q) / det, s.cross(e1));
+                let v = dir.dot(r) / det;
+                let t = e2.dot(r) / det;
+                (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0).then_some(t)
+            })
+            .fold(None, |best: Option<f64>, t| {
+                Some(best.map_or(t, |b| b.min(t)))
+            })
+    };
+    let b = mesh.bounds();
+    let dirs = [
+        DVec3::new(0.8, 0.3, 0.52),
+        DVec3::new(-0.2, 0.9, -0.4),
+        DVec3::new(0.1, -0.7, 0.7),
+        DVec3::new(-0.6, -0.5, -0.62),
+        DVec3::X,
+        DVec3::NEG_Y,
+        DVec3::Z,
+    ]
+    .map(DVec3::normalize);
+    let (mut hits, mut n) = (0, 0);
+    for i in 0..7 {
+        for j in 0..13 {
+            for k in 0..5 {
+                let f = DVec3::new(i as f64 + 0.37, j as f64 + 0.61, k as f64 + 0.19)
+                    / DVec3::new(7.0, 13.0, 5.0);
+                let p = b.min + f * b.size();
+                for dir in dirs {
+                    let expected = nearest(p, dir);
+                    let found = object.ray_distance(p, dir, 10.0);
+                    match (expected, found) {
+                        (Some(e), Some(f)) => assert!((e - f).abs() < 1e-9, "{p} {dir}: {e} {f}"),
+                        (None, None) => {}
+                        _ => panic!("{p} along {dir}: {expected:?} against {found:?}"),
+                    }
+                    if let Some(e) = expected {
+                        hits += 1;
+                        assert_eq!(object.ray_distance(p, dir, 0.999 * e), None);
+                    }
+                    n += 1;
+                }
+            }
+        }
+    }
+    assert!(hits > n / 4 && hits < n, "{hits} of {n} rays hit");
+}

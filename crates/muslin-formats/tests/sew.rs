@@ -35,6 +35,11 @@ fn sew(relative: &str, self_collision: bool) -> (f64, Simulation) {
 /// are at about 1.42 m, its waist at 1.05 m), its hem off the floor — a
 /// garment that slid down or fell fails this.
 fn assert_assembled(relative: &str, min_top: f64) {
+    assert_assembled_to(relative, min_top, 0.05);
+}
+
+/// [`assert_assembled`] with the hem above `min_hem` [m]; the run.
+fn assert_assembled_to(relative: &str, min_top: f64, min_hem: f64) -> Simulation {
     let (placed, sim) = sew(relative, false);
     let r = sim.report();
     let open: Vec<_> = r
@@ -52,7 +57,11 @@ fn assert_assembled(relative: &str, min_top: f64) {
         "{relative}: top at {} m (placed at {placed} m)",
         bounds.max.y
     );
-    assert!(r.lowest_y_m > 0.05, "{relative}: hem at {} m", r.lowest_y_m);
+    assert!(
+        r.lowest_y_m > min_hem,
+        "{relative}: hem at {} m",
+        r.lowest_y_m
+    );
     println!(
         "{relative}: {} particles, {} seams closed, {} steps ({:.2} s simulated), top {:.3} m, hem {:.3} m",
         r.particles,
@@ -62,6 +71,7 @@ fn assert_assembled(relative: &str, min_top: f64) {
         bounds.max.y,
         r.lowest_y_m
     );
+    sim
 }
 
 #[test]
@@ -72,6 +82,39 @@ fn garmentcode_shirt_assembles_on_mean_all() {
 #[test]
 fn garmentcode_hoody_assembles_on_mean_all() {
     assert_assembled("patterns/garmentcode/hoody_mean_specification.json", 1.38);
+}
+
+/// A pencil dress: a bodice on shoulder straps sewn to a skirt. Slid off
+/// the shoulders (top 1.14-1.16 m) while its skirt's waist, sewn to the
+/// bodice, was held where placed and its straps were routed to the body
+/// surface nearest their midpoints, the chest (docs/benchmarks.md,
+/// "Routing seams over the shoulder").
+#[test]
+fn garmentcode_dress_pencil_assembles_on_mean_all() {
+    assert_assembled("patterns/garmentcode/dress_pencil_specification.json", 1.38);
+}
+
+/// A jumpsuit: bodice, sleeves and full-length trousers, on the shoulders
+/// and with the trousers' waist on the hips (above 1.0 m). Its strap ends
+/// beside the arms, routed pair by pair, went under them and stayed 38-75
+/// mm open; with its trousers' waist, sewn to the bodice, held at its
+/// placed height (0.96 m), it hung 6 cm low, the legs 5 cm below the soles.
+#[test]
+fn garmentcode_jumpsuit_assembles_on_mean_all() {
+    let relative = "patterns/garmentcode/js_mean_all_specification.json";
+    let sim = assert_assembled_to(relative, 1.38, 0.05);
+    for piece in sim
+        .model
+        .pieces
+        .iter()
+        .filter(|p| p.name.starts_with("pant"))
+    {
+        let top = sim.state.positions[piece.particles.clone()]
+            .iter()
+            .map(|x| x.y)
+            .fold(f64::MIN, f64::max);
+        assert!(top > 1.0, "{relative}: {} up to {top:.3} m", piece.name);
+    }
 }
 
 fn sample(name: &str) -> String {

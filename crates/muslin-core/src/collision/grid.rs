@@ -194,6 +194,68 @@ impl UniformGrid {
         gap.max(0.0)
     }
 
+    /// Walks the cells the segment from `origin` along the unit `dir` to
+    /// `reach` [m] passes through, in order (Amanatides & Woo's traversal),
+    /// calling `visit` with each cell's faces and the distance along the ray
+    /// at which it leaves the cell; stops when `visit` returns true.
+    pub fn walk_ray(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        reach: f64,
+        mut visit: impl FnMut(&[u32], f64) -> bool,
+    ) {
+        // The part of the segment inside the grid's box (slabs).
+        let (mut t0, mut t1) = (0.0_f64, reach);
+        for k in 0..3 {
+            if dir[k] == 0.0 {
+                if origin[k] < self.bounds.min[k] || origin[k] > self.bounds.max[k] {
+                    return;
+                }
+                continue;
+            }
+            let a = (self.bounds.min[k] - origin[k]) / dir[k];
+            let b = (self.bounds.max[k] - origin[k]) / dir[k];
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        if t0 > t1 {
+            return;
+        }
+        let mut cell = self.cell_of(origin + dir * t0);
+        let mut next = [f64::INFINITY; 3];
+        let mut delta = [f64::INFINITY; 3];
+        for k in 0..3 {
+            if dir[k] != 0.0 {
+                let size = 1.0 / self.inv_cell[k];
+                let side = cell[k] + usize::from(dir[k] > 0.0);
+                next[k] = (self.bounds.min[k] + side as f64 * size - origin[k]) / dir[k];
+                delta[k] = size / dir[k].abs();
+            }
+        }
+        loop {
+            let axis = (0..3)
+                .min_by(|&a, &b| next[a].total_cmp(&next[b]))
+                .expect("three axes");
+            let exit = next[axis].min(t1);
+            if visit(self.faces_in(self.linear(cell)), exit) || exit >= t1 {
+                return;
+            }
+            if dir[axis] > 0.0 {
+                if cell[axis] + 1 >= self.dims[axis] {
+                    return;
+                }
+                cell[axis] += 1;
+            } else {
+                if cell[axis] == 0 {
+                    return;
+                }
+                cell[axis] -= 1;
+            }
+            next[axis] += delta[axis];
+        }
+    }
+
     /// Calls `f` with every face listed in the cells that `b` overlaps (a face
     /// may come more than once when it spans several of them).
     #[inline]

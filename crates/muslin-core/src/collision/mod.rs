@@ -276,14 +276,18 @@ impl CollisionObject {
     /// leaves it).
     pub fn ray_distance(&self, p: DVec3, dir: DVec3, reach: f64) -> Option<f64> {
         let mut best: Option<f64> = None;
-        self.grid
-            .for_each_face_near(&Aabb::from_points([p, p + dir * reach]), |f| {
+        self.grid.walk_ray(p, dir, reach, |faces, exit| {
+            for &f in faces {
                 if let Some((t, _)) = raycast_face(&self.faces[f as usize], p, dir) {
                     if t <= reach && best.is_none_or(|b| t < b) {
                         best = Some(t);
                     }
                 }
-            });
+            }
+            // A face listed here may be hit beyond this cell; a nearer one
+            // would be listed in a cell before.
+            best.is_some_and(|b| b <= exit)
+        });
         best
     }
 
