@@ -707,14 +707,12 @@ fn an_open_seam_closes_at_the_closing_speed_not_in_one_step() {
     assert!(gap(&snap) < 0.05, "{:.1} mm", 1e3 * gap(&snap));
 }
 
-/// A seam whose two edges hang on either side of a block, 2 cm below its
-/// top, is sewn over the top (as a shoulder seam over the shoulder): the
-/// straight pull between the edges runs through the block and held them
-/// against its sides, 12 cm apart (regression: GarmentCodeData shoulder
-/// straps dragged through the shoulder to under the arm). Routed round the
-/// block, the seam closes above it.
-#[test]
-fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
+/// Two 20 × 10 cm panels hung upright in front of and behind a block
+/// 0.3 m wide, `depth` [m] deep, its top at 1.0 m, at z = ±`z` [m], with
+/// their top edges, sewn together, at `top` [m]: weightless sewing, then
+/// 1 s under gravity (the block holds it). The seam must close over the
+/// block, every particle of it above the top, nothing inside.
+fn assert_sewn_over_a_block(depth: f64, z: f64, top: f64) {
     use muslin_core::assembly::assemble;
     use muslin_core::implicit::ImplicitSettings;
     use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
@@ -734,22 +732,20 @@ fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
         ..Pattern::default()
     };
     let mut a = assemble(&pattern, 0.02).unwrap();
-    // Upright, the front facing +z at z = 8 cm, the back turned to face −z
-    // at z = −8 cm; top edges at y = 0.98 m, the block's top at 1.0 m.
-    a.pieces[0].placement.position = DVec3::new(-0.1, 0.88, 0.08);
+    // The front facing +z, the back turned to face −z.
+    a.pieces[0].placement.position = DVec3::new(-0.1, top - 0.1, z);
     a.pieces[1].placement = Placement {
-        position: DVec3::new(0.1, 0.88, -0.08),
+        position: DVec3::new(0.1, top - 0.1, -z),
         rotation: DQuat::from_rotation_y(std::f64::consts::PI),
     };
     let mut builder = ModelBuilder::new(Fabric::default());
     builder.pieces = a.pieces;
     builder.seams = a.seams;
-    let block = shapes::box_mesh(DVec3::new(0.3, 0.4, 0.12), DVec3::new(0.0, 0.8, 0.0));
+    let block = shapes::box_mesh(DVec3::new(0.3, 0.4, depth), DVec3::new(0.0, 0.8, 0.0));
     let model = builder.object("block", block).build().unwrap();
     let pairs = model.seams.pairs.clone();
     let mut sim = Simulation::new(model, 1.0 / 60.0);
     sim.integrator = Integrator::Implicit(ImplicitSettings::default());
-    // Weightless sewing, then 1 s under gravity (the block holds it).
     for _ in 0..90 {
         sim.step();
     }
@@ -768,6 +764,17 @@ fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
     assert_eq!(sim.penetrations(), 0);
 }
 
+/// A seam whose two edges hang on either side of a block, 2 cm below its
+/// top, is sewn over the top (as a shoulder seam over the shoulder): the
+/// straight pull between the edges runs through the block and held them
+/// against its sides, 12 cm apart (regression: GarmentCodeData shoulder
+/// straps dragged through the shoulder to under the arm). Routed round the
+/// block, the seam closes above it.
+#[test]
+fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
+    assert_sewn_over_a_block(0.12, 0.08, 0.98);
+}
+
 /// A seam over a thin block, its edges hung in front of and behind it 6 cm
 /// below its top: the block's surface nearest the straight line's
 /// midpoint is its front face, 3 cm away, which lies along the seam, not
@@ -777,55 +784,7 @@ fn a_seam_whose_straight_line_runs_through_the_body_is_sewn_over_it() {
 /// round, the seam closes over the top.
 #[test]
 fn a_seam_over_a_thin_body_is_routed_across_its_line_not_to_the_nearest_face() {
-    use muslin_core::assembly::assemble;
-    use muslin_core::implicit::ImplicitSettings;
-    use muslin_core::pattern::{EdgeRef, Panel, Pattern, Stitch};
-    use muslin_core::solver::Integrator;
-    let pattern = Pattern {
-        panels: vec![
-            Panel::rectangle("front", 0.2, 0.1),
-            Panel::rectangle("back", 0.2, 0.1),
-        ],
-        stitches: vec![Stitch {
-            name: "shoulder".into(),
-            a: EdgeRef { panel: 0, edge: 2 },
-            b: EdgeRef { panel: 1, edge: 2 },
-            right_wrong: false,
-        }],
-        ..Pattern::default()
-    };
-    let mut a = assemble(&pattern, 0.02).unwrap();
-    // Upright at z = ±6 cm, top edges at y = 0.94 m; the block 6 cm deep,
-    // its top at 1.0 m.
-    a.pieces[0].placement.position = DVec3::new(-0.1, 0.84, 0.06);
-    a.pieces[1].placement = Placement {
-        position: DVec3::new(0.1, 0.84, -0.06),
-        rotation: DQuat::from_rotation_y(std::f64::consts::PI),
-    };
-    let mut builder = ModelBuilder::new(Fabric::default());
-    builder.pieces = a.pieces;
-    builder.seams = a.seams;
-    let block = shapes::box_mesh(DVec3::new(0.3, 0.4, 0.06), DVec3::new(0.0, 0.8, 0.0));
-    let model = builder.object("block", block).build().unwrap();
-    let pairs = model.seams.pairs.clone();
-    let mut sim = Simulation::new(model, 1.0 / 60.0);
-    sim.integrator = Integrator::Implicit(ImplicitSettings::default());
-    for _ in 0..90 {
-        sim.step();
-    }
-    assert!(sim.blow_up.is_none(), "{:?}", sim.blow_up);
-    let seam = &sim.report().seams[0];
-    assert!(seam.closed, "the seam over the block: {seam:?}");
-    for &[i, j] in &pairs {
-        for k in [i, j] {
-            let y = sim.state.positions[k as usize].y;
-            assert!(
-                y > 1.0,
-                "particle {k} of the seam at y = {y:.3} m, not over the block"
-            );
-        }
-    }
-    assert_eq!(sim.penetrations(), 0);
+    assert_sewn_over_a_block(0.06, 0.06, 0.94);
 }
 
 /// Crossings of the ray from `p` along `dir` with every triangle of `mesh`
