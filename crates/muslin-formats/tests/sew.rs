@@ -140,7 +140,8 @@ fn sample(name: &str) -> String {
 /// ensemble"), so the list does not sit on one trajectory. rand_4DFJ1G28K5, a shirt over a godet skirt, was
 /// on it and is not: its shirt slides 11–13 cm from where it is placed,
 /// ending with its top at 1.351–1.383 m over those six runs against the
-/// 1.38 asked, and passed at exactly 2 cm with one rounding.
+/// 1.38 asked, and passed at exactly 2 cm with one rounding (it passes
+/// now, below).
 #[test]
 fn garmentcodedata_samples_assemble_on_mean_all() {
     for (name, min_top) in [
@@ -155,6 +156,33 @@ fn garmentcodedata_samples_assemble_on_mean_all() {
         ("rand_8TL4C2FDT9", 1.0),
     ] {
         assert_assembled(&sample(name), min_top);
+    }
+}
+
+/// Twelve more GarmentCodeData samples, garments with bodices: shirts over
+/// trousers, skirts and waistbands, collars, a hoodie over trousers. Of
+/// these only rand_3K71N2J4TJ passed before a waist sewn to a bodice was
+/// no longer held at its placed height (which pulled the bodice down to
+/// it); now each passes at 1.95, 2 and 2.05 cm, and with the samples
+/// above 21 of the 30 do (docs/benchmarks.md, "Routing seams over the
+/// shoulder").
+#[test]
+fn garmentcodedata_samples_with_bodices_sewn_to_a_waist_assemble_on_mean_all() {
+    for name in [
+        "rand_1CC1X5R0NR",
+        "rand_1PSXI9D50T",
+        "rand_1SR34YTITJ",
+        "rand_2OGPG824E3",
+        "rand_2R4A43ANWV",
+        "rand_300PM233IZ",
+        "rand_3K71N2J4TJ",
+        "rand_3NEP05MKI0",
+        "rand_3T2IO849QH",
+        "rand_4DFJ1G28K5",
+        "rand_5LR7Q171V5",
+        "rand_69LB9LNXAJ",
+    ] {
+        assert_assembled(&sample(name), 1.38);
     }
 }
 
