@@ -129,8 +129,8 @@ pub const ROUTE_RISE: f64 = 0.05;
 /// that makes the ways over them shortest in sum, a way up over the object
 /// counting [`ROUTE_RISE`] shorter and one under it as much longer, a turn
 /// between neighbouring pairs' directions costing [`ROUTE_TURN`] (a
-/// shortest path over the pairs in order). None where the line is clear, and an empty
-/// `out` outside the sewing stage. A strap placed in front of a shoulder
+/// shortest path over the pairs in order). None where the line is clear,
+/// and an empty `out` outside the sewing stage. A strap placed in front of a shoulder
 /// and its partner behind it then meet on top of the shoulder, where a
 /// tailor sews them, instead of being dragged under the arm. (Routed to
 /// the nearest surface point alone, the straps of GarmentCode's
@@ -367,6 +367,7 @@ pub fn compute_forces(
     let corners = &scratch.corners;
     let curvature = &scratch.curvature;
     let g = &model.gather;
+    let up = model.hold_axis();
     forces
         .par_iter_mut()
         .enumerate()
@@ -386,7 +387,6 @@ pub fn compute_forces(
                 sum += pull.force * sign + pull.lift;
             }
             if hold {
-                let up = model.hold_axis();
                 sum -= up * (up.dot(positions[i] - model.initial_positions[i]) * model.hold[i]);
             }
             *f = sum;

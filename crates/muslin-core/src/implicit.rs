@@ -569,6 +569,7 @@ pub(crate) fn integrate(
         let (touch_starts, touch_entries, touch_pairs) =
             (&s.touch_starts, &s.touch_entries, &s.touch_pairs);
         let (pattern, joined) = (&*pattern, &s.joined);
+        let up = model.hold_axis();
         s.b.par_iter_mut()
             .zip(s.preconditioner.par_iter_mut())
             .zip(s.filter.par_iter_mut())
@@ -615,7 +616,6 @@ pub(crate) fn integrate(
                 }
                 // A held particle's spring to its initial position.
                 let held = if around.hold { model.hold[i] } else { 0.0 };
-                let up = model.hold_axis();
                 rhs -= up * (up.dot(v0[i]) * held * h2);
                 diag += DMat3::from_diagonal(DVec3::splat(bend * h2)) + outer(up, up) * (held * h2);
                 *p = diag.inverse();
@@ -821,6 +821,7 @@ fn multiply(
     let g = &model.gather;
     let pairs = &model.seams.pairs;
     let filter = &s.filter;
+    let up = model.hold_axis();
     let partials: Vec<f64> = s
         .q
         .par_chunks_mut(SUM_CHUNK)
@@ -848,7 +849,6 @@ fn multiply(
                         * h2;
                 }
                 if hold {
-                    let up = model.hold_axis();
                     sum += up * (up.dot(p[i]) * model.hold[i] * h2);
                 }
                 if !touch_starts.is_empty() {

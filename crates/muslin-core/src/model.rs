@@ -234,7 +234,7 @@ impl Model {
     /// three directions, GarmentCode's dress_pencil kept its skirt's waist
     /// corners 38 cm apart until the sewing stage ended, and the bodice
     /// sewn to them sank 23 cm off the shoulders: docs/benchmarks.md,
-    /// "Holding a waist by its height").
+    /// "Routing seams over the shoulder; a waist held by its height").
     pub fn hold_axis(&self) -> DVec3 {
         (-self.gravity).try_normalize().unwrap_or(DVec3::Y)
     }
