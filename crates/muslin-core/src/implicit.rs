@@ -148,6 +148,8 @@ pub struct ImplicitScratch {
     r: Vec<DVec3>,
     c: Vec<DVec3>,
     q: Vec<DVec3>,
+    /// Per particle, its term of the product's dot `p · S q`.
+    dots: Vec<f64>,
     /// Per seam pair, its force's stiffness ([`crate::seam::PairForce`]).
     seam_stiffness: Vec<PairForce>,
     /// Product workspace: the curvature of each seam bending stencil.
@@ -318,9 +320,10 @@ impl Pattern {
     /// `(H p)_i` over the second ring (the entries outside the slots).
     #[inline]
     fn second_ring_product(&self, i: usize, p: &[DVec3]) -> DVec3 {
-        self.bend_row(i).fold(DVec3::ZERO, |sum, k| {
-            sum + p[self.bend_columns[k] as usize] * self.bend_values[k]
-        })
+        let row = self.bend_row(i);
+        (self.bend_columns[row.clone()].iter())
+            .zip(&self.bend_values[row])
+            .fold(DVec3::ZERO, |sum, (&j, &w)| sum + p[j as usize] * w)
     }
 
     /// `(H p)_i`.
@@ -434,6 +437,7 @@ pub(crate) fn integrate(
     for v in [&mut s.b, &mut s.x, &mut s.r, &mut s.c, &mut s.q] {
         v.resize(n, DVec3::ZERO);
     }
+    s.dots.resize(n, 0.0);
     s.preconditioner.resize(n, DMat3::ZERO);
     s.filter.resize(n, Filter::Free);
     s.curvature.resize(model.bending.seam_of.len(), DVec3::ZERO);
@@ -708,22 +712,21 @@ pub(crate) fn integrate(
         // x += α c, r −= α S q, and r·P r, in one pass.
         let delta_new: f64 = {
             let (c, q, filter, pre) = (&s.c, &s.q, &s.filter, &s.preconditioner);
-            let partials: Vec<f64> =
-                s.x.par_chunks_mut(SUM_CHUNK)
-                    .zip(s.r.par_chunks_mut(SUM_CHUNK))
-                    .enumerate()
-                    .map(|(k, (xs, rs))| {
-                        let mut dot = 0.0;
-                        for (j, (x, r)) in xs.iter_mut().zip(rs.iter_mut()).enumerate() {
-                            let i = k * SUM_CHUNK + j;
-                            *x += c[i] * alpha;
-                            *r -= filter[i].apply(q[i]) * alpha;
-                            dot += r.dot(pre[i] * *r);
-                        }
-                        dot
-                    })
-                    .collect();
-            partials.iter().sum()
+            let job = product_job(n);
+            s.x.par_chunks_mut(job)
+                .zip(s.r.par_chunks_mut(job))
+                .zip(s.dots.par_chunks_mut(job))
+                .enumerate()
+                .for_each(|(k, ((xs, rs), dots))| {
+                    for (j, ((x, r), dot)) in xs.iter_mut().zip(rs.iter_mut()).zip(dots).enumerate()
+                    {
+                        let i = k * job + j;
+                        *x += c[i] * alpha;
+                        *r -= filter[i].apply(q[i]) * alpha;
+                        *dot = r.dot(pre[i] * *r);
+                    }
+                });
+            chunked_sum(&s.dots)
         };
         let beta = delta_new / delta;
         delta = delta_new;
@@ -791,6 +794,32 @@ enum Source {
 /// chunks, added in chunk order, give the same bits for any thread count.
 const SUM_CHUNK: usize = 4096;
 
+/// Particles per parallel job of the product and of the update pass: one
+/// job per thread, at most a [`SUM_CHUNK`] (a scene of a few thousand
+/// particles, one or two chunks, had one core idle). Their dot products are
+/// still summed chunk by chunk ([`chunked_sum`]): the same bits for any
+/// job size and thread count.
+fn product_job(len: usize) -> usize {
+    len.div_ceil(rayon::current_num_threads())
+        .clamp(512, SUM_CHUNK)
+}
+
+/// The sum of `terms` in order within each [`SUM_CHUNK`], then of the
+/// chunks' sums in order.
+fn chunked_sum(terms: &[f64]) -> f64 {
+    let partials: Vec<f64> = terms
+        .par_chunks(SUM_CHUNK)
+        .map(|chunk| {
+            let mut sum = 0.0;
+            for &t in chunk {
+                sum += t;
+            }
+            sum
+        })
+        .collect();
+    partials.iter().sum()
+}
+
 /// `q = A p` for `p` = the scratch's `x` or `c`, unfiltered, with
 /// `A = M (1 + h·damping) + h D + h² K`; returns `p · S q` (S the filter).
 /// One pass: each particle gathers its row.
@@ -822,17 +851,17 @@ fn multiply(
     let pairs = &model.seams.pairs;
     let filter = &s.filter;
     let up = model.hold_axis();
-    let partials: Vec<f64> = s
-        .q
-        .par_chunks_mut(SUM_CHUNK)
+    let job = product_job(p.len());
+    s.q.par_chunks_mut(job)
+        .zip(s.dots.par_chunks_mut(job))
         .enumerate()
-        .map(|(k, out)| {
-            let mut dot = 0.0;
-            for (j, q) in out.iter_mut().enumerate() {
-                let i = k * SUM_CHUNK + j;
+        .for_each(|(k, (out, dots))| {
+            for (j, (q, dot)) in out.iter_mut().zip(dots).enumerate() {
+                let i = k * job + j;
                 let mut sum = p[i] * (model.mass[i] * (1.0 + medium));
-                for slot in pattern.row(i) {
-                    sum += system[slot] * p[pattern.columns[slot] as usize];
+                let row = pattern.row(i);
+                for (block, &col) in system[row.clone()].iter().zip(&pattern.columns[row]) {
+                    sum += *block * p[col as usize];
                 }
                 sum += pattern.second_ring_product(i, p) * h2;
                 if seam_stencils {
@@ -859,12 +888,10 @@ fn multiply(
                     }
                 }
                 *q = sum;
-                dot += p[i].dot(filter[i].apply(sum));
+                *dot = p[i].dot(filter[i].apply(sum));
             }
-            dot
-        })
-        .collect();
-    partials.iter().sum()
+        });
+    chunked_sum(&s.dots)
 }
 
 /// The curvature `Σ w_j p_j` of each seam stencil of `p`, zero for those

@@ -341,7 +341,7 @@ fn collide(
         .zip(scratch.safe.par_iter_mut())
         .zip(scratch.safe_at.par_iter_mut())
         .enumerate()
-        .with_min_len(job_len(n))
+        .with_min_len(collision_job_len(n))
         .for_each(|(i, ((((hit, x), contact), safe), safe_at))| {
             *hit = None;
             if model.inverse_mass[i] == 0.0 {
@@ -392,7 +392,7 @@ fn collide(
         .zip(state.contact_forces.par_iter_mut())
         .zip(hits.par_iter())
         .enumerate()
-        .with_min_len(job_len(n))
+        .with_min_len(collision_job_len(n))
         .map(|(i, (((((x, v), contact), last), normal_force), hit))| {
             let Some(mut hit) = *hit else {
                 if let Some(c) = *contact {
@@ -471,7 +471,7 @@ fn collide(
             .zip(state.contacts.par_iter_mut())
             .zip(scratch.safe.par_iter())
             .enumerate()
-            .with_min_len(job_len(n))
+            .with_min_len(collision_job_len(n))
             .map(|(i, (((x, v), contact), &safe))| {
                 let p0 = state.positions_prev[i];
                 let near = contact.is_some() || safe < thickness;
@@ -493,6 +493,15 @@ fn collide(
     };
     report.stages[3] = t3.elapsed().as_secs_f64();
     report.corrected = corrected + restored;
+}
+
+/// Particles per parallel job of the collision stages: a particle's
+/// trajectory test or correction costs about 0.5 µs (the peers' sphere at
+/// 1/60 s), ten times a membrane's, so splitting pays from a few thousand
+/// particles, well below the force loops' threshold ([`job_len`]).
+fn collision_job_len(len: usize) -> usize {
+    const MIN_JOB: usize = 1024;
+    len.div_ceil(rayon::current_num_threads()).max(MIN_JOB)
 }
 
 /// The step's statistics, and the clock.
