@@ -27,13 +27,18 @@ pub struct ForceScratch {
     seam: Vec<PairForce>,
 }
 
-/// Items per parallel job: one job per worker for large loops, a single
-/// inline job for small ones. Handing a job to the other core costs tens of
-/// µs on the 2-core VMs we measure on (the sibling worker must be woken), a
-/// membrane 50 ns: below ~16 000 items a loop is faster on one core.
+/// Items per parallel job of the force loops ([`job_len_at_least`]):
+/// handing a job to the other core costs tens of µs on the 2-core VMs we
+/// measure on (the sibling worker must be woken), a membrane 50 ns: below
+/// ~16 000 items a loop is faster on one core.
 pub(crate) fn job_len(len: usize) -> usize {
-    const MIN_JOB: usize = 16_384;
-    len.div_ceil(rayon::current_num_threads()).max(MIN_JOB)
+    job_len_at_least(len, 16_384)
+}
+
+/// Items per parallel job: one job per worker for large loops, a single
+/// inline job for loops under `min_job` items (set by what an item costs).
+pub(crate) fn job_len_at_least(len: usize, min_job: usize) -> usize {
+    len.div_ceil(rayon::current_num_threads()).max(min_job)
 }
 
 /// What acts on the whole cloth this step: the model's, except while

@@ -54,7 +54,7 @@
 
 use crate::cloth::{Touch, TOUCH_REACH};
 use crate::fabric::Friction;
-use crate::forces::Surroundings;
+use crate::forces::{job_len_at_least, Surroundings};
 
 use crate::model::{Membrane, Model};
 use crate::seam::PairForce;
@@ -67,8 +67,7 @@ use serde::{Deserialize, Serialize};
 /// here (3×3 blocks), so splitting pays from a few thousand items, well
 /// below the force loops' threshold ([`crate::forces`]).
 fn job_len(len: usize) -> usize {
-    const MIN_JOB: usize = 2048;
-    len.div_ceil(rayon::current_num_threads()).max(MIN_JOB)
+    job_len_at_least(len, 2048)
 }
 
 /// How hard the linear solve of each step works.
@@ -148,7 +147,9 @@ pub struct ImplicitScratch {
     r: Vec<DVec3>,
     c: Vec<DVec3>,
     q: Vec<DVec3>,
-    /// Per particle, its term of the product's dot `p · S q`.
+    /// Per particle, its term of a pass's dot product (`p · S q`, `r · P r`),
+    /// written in jobs of any split and summed in fixed chunks
+    /// ([`deterministic_sum`]): the same bits for any thread count.
     dots: Vec<f64>,
     /// Per seam pair, its force's stiffness ([`crate::seam::PairForce`]).
     seam_stiffness: Vec<PairForce>,
@@ -712,7 +713,7 @@ pub(crate) fn integrate(
         // x += α c, r −= α S q, and r·P r, in one pass.
         let delta_new: f64 = {
             let (c, q, filter, pre) = (&s.c, &s.q, &s.filter, &s.preconditioner);
-            let job = product_job(n);
+            let job = job_len(n);
             s.x.par_chunks_mut(job)
                 .zip(s.r.par_chunks_mut(job))
                 .zip(s.dots.par_chunks_mut(job))
@@ -726,7 +727,8 @@ pub(crate) fn integrate(
                         *dot = r.dot(pre[i] * *r);
                     }
                 });
-            chunked_sum(&s.dots)
+            let dots = &s.dots;
+            deterministic_sum(n, |i| dots[i])
         };
         let beta = delta_new / delta;
         delta = delta_new;
@@ -790,36 +792,6 @@ enum Source {
     C,
 }
 
-/// Particles per chunk of the solve's fused sums: partial sums over fixed
-/// chunks, added in chunk order, give the same bits for any thread count.
-const SUM_CHUNK: usize = 4096;
-
-/// Particles per parallel job of the product and of the update pass: one
-/// job per thread, at most a [`SUM_CHUNK`] (a scene of a few thousand
-/// particles, one or two chunks, had one core idle). Their dot products are
-/// still summed chunk by chunk ([`chunked_sum`]): the same bits for any
-/// job size and thread count.
-fn product_job(len: usize) -> usize {
-    len.div_ceil(rayon::current_num_threads())
-        .clamp(512, SUM_CHUNK)
-}
-
-/// The sum of `terms` in order within each [`SUM_CHUNK`], then of the
-/// chunks' sums in order.
-fn chunked_sum(terms: &[f64]) -> f64 {
-    let partials: Vec<f64> = terms
-        .par_chunks(SUM_CHUNK)
-        .map(|chunk| {
-            let mut sum = 0.0;
-            for &t in chunk {
-                sum += t;
-            }
-            sum
-        })
-        .collect();
-    partials.iter().sum()
-}
-
 /// `q = A p` for `p` = the scratch's `x` or `c`, unfiltered, with
 /// `A = M (1 + h·damping) + h D + h² K`; returns `p · S q` (S the filter).
 /// One pass: each particle gathers its row.
@@ -851,7 +823,7 @@ fn multiply(
     let pairs = &model.seams.pairs;
     let filter = &s.filter;
     let up = model.hold_axis();
-    let job = product_job(p.len());
+    let job = job_len(p.len());
     s.q.par_chunks_mut(job)
         .zip(s.dots.par_chunks_mut(job))
         .enumerate()
@@ -891,7 +863,8 @@ fn multiply(
                 *dot = p[i].dot(filter[i].apply(sum));
             }
         });
-    chunked_sum(&s.dots)
+    let dots = &s.dots;
+    deterministic_sum(dots.len(), |i| dots[i])
 }
 
 /// The curvature `Σ w_j p_j` of each seam stencil of `p`, zero for those

@@ -20,7 +20,9 @@ use crate::cloth::{self, ClothScratch};
 use crate::collision::query::FaceHit;
 use crate::collision::{Contact, ObjectHit};
 use crate::fabric::Friction;
-use crate::forces::{compute_forces, job_len, seam_targets, ForceScratch, Surroundings};
+use crate::forces::{
+    compute_forces, job_len, job_len_at_least, seam_targets, ForceScratch, Surroundings,
+};
 use crate::implicit::{self, friction_velocity, ImplicitScratch, ImplicitSettings};
 use crate::model::Model;
 use crate::state::{deterministic_sum, State};
@@ -341,7 +343,7 @@ fn collide(
         .zip(scratch.safe.par_iter_mut())
         .zip(scratch.safe_at.par_iter_mut())
         .enumerate()
-        .with_min_len(collision_job_len(n))
+        .with_min_len(job_len_at_least(n, COLLISION_MIN_JOB))
         .for_each(|(i, ((((hit, x), contact), safe), safe_at))| {
             *hit = None;
             if model.inverse_mass[i] == 0.0 {
@@ -392,7 +394,7 @@ fn collide(
         .zip(state.contact_forces.par_iter_mut())
         .zip(hits.par_iter())
         .enumerate()
-        .with_min_len(collision_job_len(n))
+        .with_min_len(job_len_at_least(n, COLLISION_MIN_JOB))
         .map(|(i, (((((x, v), contact), last), normal_force), hit))| {
             let Some(mut hit) = *hit else {
                 if let Some(c) = *contact {
@@ -471,7 +473,7 @@ fn collide(
             .zip(state.contacts.par_iter_mut())
             .zip(scratch.safe.par_iter())
             .enumerate()
-            .with_min_len(collision_job_len(n))
+            .with_min_len(job_len_at_least(n, COLLISION_MIN_JOB))
             .map(|(i, (((x, v), contact), &safe))| {
                 let p0 = state.positions_prev[i];
                 let near = contact.is_some() || safe < thickness;
@@ -495,14 +497,11 @@ fn collide(
     report.corrected = corrected + restored;
 }
 
-/// Particles per parallel job of the collision stages: a particle's
+/// Fewest particles per parallel job of the collision stages: a particle's
 /// trajectory test or correction costs about 0.5 µs (the peers' sphere at
 /// 1/60 s), ten times a membrane's, so splitting pays from a few thousand
 /// particles, well below the force loops' threshold ([`job_len`]).
-fn collision_job_len(len: usize) -> usize {
-    const MIN_JOB: usize = 1024;
-    len.div_ceil(rayon::current_num_threads()).max(MIN_JOB)
-}
+const COLLISION_MIN_JOB: usize = 1024;
 
 /// The step's statistics, and the clock.
 fn finish(model: &Model, state: &mut State, report: &mut StepReport, dt: f64) {
