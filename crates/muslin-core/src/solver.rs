@@ -499,8 +499,8 @@ fn collide(
 
 /// Fewest particles per parallel job of the collision stages: a particle's
 /// trajectory test or correction costs about 0.5 µs (the peers' sphere at
-/// 1/60 s), ten times a membrane's, so splitting pays from a few thousand
-/// particles, well below the force loops' threshold ([`job_len`]).
+/// 1/60 s), ten times a membrane's, so splitting pays from about a
+/// thousand particles, well below the force loops' threshold ([`job_len`]).
 const COLLISION_MIN_JOB: usize = 1024;
 
 /// The step's statistics, and the clock.
