@@ -1381,7 +1381,9 @@ pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{closest_on_triangle, find_pairs, margin, ClothScratch, Pair};
+    use super::{
+        closest_on_triangle, contact, coplanar_times, find_pairs, margin, ClothScratch, Pair,
+    };
     use crate::collision::query::closest_segment_segment;
     use crate::{Contour, DVec3, ModelBuilder, Piece, Placement, SelfCollision};
 
@@ -1542,5 +1544,87 @@ mod tests {
                 model.triangles.len()
             );
         }
+    }
+
+    /// Points in the cube [−1, 1]³ from a fixed sequence.
+    fn points(seed: &mut u64) -> impl FnMut() -> DVec3 + '_ {
+        move || {
+            let mut next = || {
+                *seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (*seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+            };
+            DVec3::new(next(), next(), next())
+        }
+    }
+
+    /// The Bernstein shortcut in `coplanar_times` leaves out no time: where
+    /// the cubic changes sign over [0, 1] (sampled finely), a time is found.
+    #[test]
+    fn coplanar_times_finds_every_sign_change_of_the_cubic() {
+        let mut seed = 7;
+        let mut point = points(&mut seed);
+        let mut changes = 0;
+        for _ in 0..20_000 {
+            let [b, c, p] = [0; 3].map(|_| [point(), point() * 0.3]);
+            let at = |t: f64| {
+                (b[0] + b[1] * t)
+                    .cross(c[0] + c[1] * t)
+                    .dot(p[0] + p[1] * t)
+            };
+            let signs = (0..=1000).map(|k| at(k as f64 / 1000.0) < 0.0);
+            let changed = signs.clone().any(|s| s) && signs.clone().any(|s| !s);
+            let (_, count) = coplanar_times(b, c, p);
+            if changed {
+                changes += 1;
+                assert!(
+                    count > 0,
+                    "a sign change over [0, 1] with no time: {b:?} {c:?} {p:?}"
+                );
+            }
+        }
+        assert!(
+            changes > 1_000,
+            "the test should see sign changes: {changes}"
+        );
+    }
+
+    /// The edge–edge contact by the lines' distance gives what the closest
+    /// points give: on random pairs of edges, some within the thickness.
+    #[test]
+    fn edge_contact_from_the_lines_matches_the_closest_points() {
+        let h = 0.05;
+        let mut seed = 11;
+        let mut point = points(&mut seed);
+        let mut near = 0;
+        for k in 0..50_000 {
+            let (a0, b0) = (point(), point() * 0.1);
+            let x = [a0, a0 + point() * 0.5, a0 + b0, a0 + b0 + point() * 0.5];
+            let pair = Pair::EdgeEdge {
+                a: 0,
+                b: 1,
+                reference: point(),
+                over: k % 2 == 0,
+            };
+            let [p0, p1, q0, q1] = x;
+            let (s, t) = closest_segment_segment(p0, p1, q0, q1);
+            let cross = (p1 - p0).cross(q1 - q0);
+            let d = (q0.lerp(q1, t) - p0.lerp(p1, s)).length();
+            let expected = s > 0.0
+                && s < 1.0
+                && t > 0.0
+                && t < 1.0
+                && cross.length() > 1e-6 * (p1 - p0).length() * (q1 - q0).length()
+                && (d < h || k % 2 == 0);
+            let found = contact(&pair, x, h);
+            if !expected {
+                assert!(found.is_none(), "pair {k}: {x:?}");
+            } else if k % 2 == 1 {
+                assert!(found.is_some(), "pair {k}: {x:?}");
+                near += 1;
+            }
+        }
+        assert!(near > 100, "the test should see pairs in contact: {near}");
     }
 }
