@@ -555,6 +555,7 @@ fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4]
             reference, over, ..
         } => {
             let [a0, a1, b0, b1] = x;
+            let cross = (a1 - a0).cross(b1 - b0);
             // Where the closest points are inside both edges they are the
             // lines' own, a distance |n̂ · (a0 − b0)| apart: with that at least
             // the thickness (and a margin over rounding) the pair is apart
@@ -562,11 +563,8 @@ fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4]
             // unless the edges were over each other at the start (`over`:
             // then a far distance on the wrong side is a crossing to undo).
             if !over {
-                let cross = (a1 - a0).cross(b1 - b0);
-                let apart = cloth_thickness * (1.0 + 1e-6);
-                if cross.dot(a0 - b0).powi(2) >= apart * apart * cross.length_squared()
-                    && cross.length_squared() > 0.0
-                {
+                let (c2, apart) = (cross.length_squared(), cloth_thickness * (1.0 + 1e-6));
+                if c2 > 0.0 && cross.dot(a0 - b0).powi(2) >= apart * apart * c2 {
                     return None;
                 }
             }
@@ -574,7 +572,6 @@ fn contact(pair: &Pair, x: [DVec3; 4], cloth_thickness: f64) -> Option<([f64; 4]
             if s <= 0.0 || s >= 1.0 || t <= 0.0 || t >= 1.0 {
                 return None;
             }
-            let cross = (a1 - a0).cross(b1 - b0);
             let scale = (a1 - a0).length() * (b1 - b0).length();
             if cross.length() <= 1e-6 * scale {
                 return None; // parallel edges: the vertex–face pairs hold them
