@@ -1,6 +1,7 @@
 //! The run loop: steps a model's state, accumulates stage timings, decides
 //! when the cloth has settled, and makes the end-of-run report.
 
+use crate::collision::query::{raycast_face, PackedFace};
 use crate::model::Model;
 use crate::solver::{self, Integrator, Scratch, StepReport, STAGES};
 use crate::state::{deterministic_sum, State};
@@ -444,12 +445,14 @@ impl Simulation {
         }
     }
 
-    /// Per seam: name, lengths, current gap, closed or not.
+    /// Per seam: name, lengths, current gap, closed or not, and for one
+    /// still open, the cloth between its pairs ([`Simulation::blocked_pairs`]).
     pub fn seam_reports(&self) -> Vec<SeamReport> {
         let seams = &self.model.seams;
         (0..seams.len())
             .map(|s| {
                 let gap = seams.gap(s, &self.state.positions);
+                let (blocked_pairs, blocked_by) = self.blocked_pairs(s);
                 SeamReport {
                     name: seams.names[s].clone(),
                     length_m: seams.lengths[s][0],
@@ -459,9 +462,58 @@ impl Simulation {
                     closed: gap <= seams.sewing.close_gap,
                     joined_at_s: self.state.seams_closed_at[s],
                     band_closed_at_s: self.state.bands_closed_at.get(s).copied().flatten(),
+                    blocked_pairs,
+                    blocked_by,
                 }
             })
             .collect()
+    }
+
+    /// The pairs of seam `s` farther apart than the closing gap whose
+    /// straight line between the two particles passes through cloth (a
+    /// triangle of neither particle), and the pieces of that cloth, in
+    /// piece order. Such a seam is jammed: a fold of a piece, or another
+    /// piece, lies between its edges, and the seam's pull presses it
+    /// together instead of closing (measured on the 1 cm GarmentCode shirt:
+    /// a sleeve's edge that came at its partner from the far side of the
+    /// partner's piece, docs/benchmarks.md). A brute-force test of each such
+    /// pair against every triangle's box, then the triangle: end of run only.
+    pub fn blocked_pairs(&self, s: usize) -> (usize, Vec<String>) {
+        let (model, x) = (&self.model, &self.state.positions);
+        let seams = &model.seams;
+        let close = seams.sewing.close_gap;
+        let mut blocked = 0;
+        let mut pieces = vec![false; model.pieces.len()];
+        for &[a, b] in &seams.pairs[seams.starts[s] as usize..seams.starts[s + 1] as usize] {
+            let (pa, pb) = (x[a as usize], x[b as usize]);
+            if (pa - pb).length() <= close {
+                continue;
+            }
+            let (lo, hi) = (pa.min(pb), pa.max(pb));
+            let mut hit = false;
+            for (t, tri) in model.triangles.iter().enumerate() {
+                if tri.contains(&a) || tri.contains(&b) {
+                    continue;
+                }
+                let [p, q, r] = tri.map(|i| x[i as usize]);
+                if p.max(q).max(r).cmplt(lo).any() || p.min(q).min(r).cmpgt(hi).any() {
+                    continue;
+                }
+                let face = PackedFace::new(p, q, r);
+                if raycast_face(&face, pa, pb - pa).is_some_and(|(u, _)| u < 1.0) {
+                    hit = true;
+                    if let Some(k) = model.pieces.iter().position(|c| c.triangles.contains(&t)) {
+                        pieces[k] = true;
+                    }
+                }
+            }
+            blocked += hit as usize;
+        }
+        let names = (model.pieces.iter().zip(pieces))
+            .filter(|(_, on)| *on)
+            .map(|(c, _)| c.name.clone())
+            .collect();
+        (blocked, names)
     }
 
     /// Steps `n` times (stops early on a blow-up), calling `progress` after each.
@@ -759,6 +811,11 @@ pub struct SeamReport {
     /// of the seam no longer through each other; None while they may still
     /// pass, and without seam bands.
     pub band_closed_at_s: Option<f64>,
+    /// Pairs farther apart than the closing gap with cloth on the straight
+    /// line between them, and the pieces that cloth belongs to
+    /// ([`Simulation::blocked_pairs`]): 0 and empty for a closed seam.
+    pub blocked_pairs: usize,
+    pub blocked_by: Vec<String>,
 }
 
 /// The implicit solver's linear solves over a run (report.json `linear_solve`).
@@ -777,4 +834,65 @@ pub struct LinearSolveReport {
     pub split_steps: u64,
     pub last_iterations: u32,
     pub last_residual: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::{assemble_with, SeamChain};
+    use crate::pattern::{EdgeRef, Panel, Pattern};
+    use crate::{Fabric, ModelBuilder, Placement};
+    use glam::{DQuat, DVec3};
+
+    /// Two 0.1 × 0.15 m panels sewn along an edge, 0.1 m apart, and with
+    /// `wall` a third panel standing across the gap between the edges.
+    fn open_seam(wall: bool) -> Simulation {
+        let pattern = Pattern {
+            panels: vec![
+                Panel::rectangle("left", 0.1, 0.15),
+                Panel::rectangle("right", 0.1, 0.15),
+                Panel::rectangle("wall", 0.3, 0.25),
+            ],
+            ..Pattern::default()
+        };
+        let chain = SeamChain {
+            name: "middle".into(),
+            a: vec![EdgeRef { panel: 0, edge: 1 }],
+            b: vec![EdgeRef { panel: 1, edge: 3 }],
+            right_wrong: false,
+        };
+        let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
+        a.pieces[0].placement = Placement::default();
+        a.pieces[1].placement = Placement {
+            position: DVec3::new(0.2, 0.0, 0.0),
+            ..Placement::default()
+        };
+        // Upright in the plane x = 0.15 (or beside the panels, x = 0.5).
+        a.pieces[2].placement = Placement {
+            position: DVec3::new(if wall { 0.15 } else { 0.5 }, -0.05, 0.15),
+            rotation: DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
+        };
+        let mut builder = ModelBuilder::new(Fabric::default());
+        builder.pieces = a.pieces;
+        builder.seams = a.seams;
+        Simulation::new(builder.build().unwrap(), 0.01)
+    }
+
+    #[test]
+    fn an_open_seam_names_the_cloth_between_its_edges() {
+        let sim = open_seam(true);
+        let r = &sim.seam_reports()[0];
+        assert!(!r.closed && r.gap_m > 0.09, "{r:?}");
+        assert_eq!(r.blocked_pairs, r.pairs, "{r:?}");
+        assert_eq!(r.blocked_by, ["wall"]);
+    }
+
+    #[test]
+    fn an_open_seam_with_nothing_between_its_edges_is_not_blocked() {
+        let sim = open_seam(false);
+        let r = &sim.seam_reports()[0];
+        assert!(!r.closed && r.gap_m > 0.09, "{r:?}");
+        assert_eq!(r.blocked_pairs, 0, "{r:?}");
+        assert!(r.blocked_by.is_empty());
+    }
 }

@@ -104,7 +104,18 @@ fn open_seams(report: &muslin_core::RunReport) -> Vec<String> {
         .seams
         .iter()
         .filter(|s| !s.closed)
-        .map(|s| format!("{} ({:.1} mm)", s.name, 1e3 * s.gap_m))
+        .map(|s| {
+            let mut line = format!("{} ({:.1} mm", s.name, 1e3 * s.gap_m);
+            if s.blocked_pairs > 0 {
+                line += &format!(
+                    "; cloth of {} between {} of its {} pairs",
+                    s.blocked_by.join(" and "),
+                    s.blocked_pairs,
+                    s.pairs
+                );
+            }
+            line + ")"
+        })
         .collect()
 }
 
