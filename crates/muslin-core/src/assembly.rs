@@ -324,6 +324,30 @@ pub fn assemble_with(
     })
 }
 
+/// For tests: rectangular panels `(name, width, height)` [m] at 2 cm
+/// spacing, the first's right edge (1) sewn to the second's left edge (3)
+/// as seam "middle", all placed at the origin.
+#[cfg(test)]
+pub(crate) fn sewn_rectangles(panels: &[(&str, f64, f64)]) -> Assembly {
+    let pattern = Pattern {
+        panels: (panels.iter())
+            .map(|&(name, w, h)| crate::pattern::Panel::rectangle(name, w, h))
+            .collect(),
+        ..Pattern::default()
+    };
+    let chain = SeamChain {
+        name: "middle".into(),
+        a: vec![EdgeRef { panel: 0, edge: 1 }],
+        b: vec![EdgeRef { panel: 1, edge: 3 }],
+        right_wrong: false,
+    };
+    let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
+    for piece in &mut a.pieces {
+        piece.placement = crate::piece::Placement::default();
+    }
+    a
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

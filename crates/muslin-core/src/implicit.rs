@@ -880,27 +880,12 @@ fn seam_curvature(model: &Model, p: &[DVec3], joined: &[Option<f64>], out: &mut 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::{assemble_with, SeamChain};
-    use crate::pattern::{EdgeRef, Panel, Pattern as SewingPattern};
+    use crate::assembly::sewn_rectangles;
     use crate::{Fabric, ModelBuilder, Placement};
 
     /// Two panels sewn along an edge, with stencils across the seam.
     fn sewn_panels() -> Model {
-        let pattern = SewingPattern {
-            panels: vec![
-                Panel::rectangle("left", 0.1, 0.15),
-                Panel::rectangle("right", 0.1, 0.15),
-            ],
-            ..SewingPattern::default()
-        };
-        let chain = SeamChain {
-            name: "middle".into(),
-            a: vec![EdgeRef { panel: 0, edge: 1 }],
-            b: vec![EdgeRef { panel: 1, edge: 3 }],
-            right_wrong: false,
-        };
-        let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
-        a.pieces[0].placement = Placement::default();
+        let mut a = sewn_rectangles(&[("left", 0.1, 0.15), ("right", 0.1, 0.15)]);
         a.pieces[1].placement = Placement {
             position: DVec3::new(0.1, 0.0, 0.0),
             ..Placement::default()

@@ -839,30 +839,18 @@ pub struct LinearSolveReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::{assemble_with, SeamChain};
-    use crate::pattern::{EdgeRef, Panel, Pattern};
+    use crate::assembly::sewn_rectangles;
     use crate::{Fabric, ModelBuilder, Placement};
     use glam::{DQuat, DVec3};
 
     /// Two 0.1 × 0.15 m panels sewn along an edge, 0.1 m apart, and with
     /// `wall` a third panel standing across the gap between the edges.
     fn open_seam(wall: bool) -> Simulation {
-        let pattern = Pattern {
-            panels: vec![
-                Panel::rectangle("left", 0.1, 0.15),
-                Panel::rectangle("right", 0.1, 0.15),
-                Panel::rectangle("wall", 0.3, 0.25),
-            ],
-            ..Pattern::default()
-        };
-        let chain = SeamChain {
-            name: "middle".into(),
-            a: vec![EdgeRef { panel: 0, edge: 1 }],
-            b: vec![EdgeRef { panel: 1, edge: 3 }],
-            right_wrong: false,
-        };
-        let mut a = assemble_with(&pattern, &[chain], 0.02).unwrap();
-        a.pieces[0].placement = Placement::default();
+        let mut a = sewn_rectangles(&[
+            ("left", 0.1, 0.15),
+            ("right", 0.1, 0.15),
+            ("wall", 0.3, 0.25),
+        ]);
         a.pieces[1].placement = Placement {
             position: DVec3::new(0.2, 0.0, 0.0),
             ..Placement::default()
