@@ -490,21 +490,21 @@ impl Simulation {
                 continue;
             }
             let (lo, hi) = (pa.min(pb), pa.max(pb));
-            let mut hit = false;
-            for (t, tri) in model.triangles.iter().enumerate() {
+            let crosses = |tri: &[u32; 3]| {
                 if tri.contains(&a) || tri.contains(&b) {
-                    continue;
+                    return false;
                 }
                 let [p, q, r] = tri.map(|i| x[i as usize]);
                 if p.max(q).max(r).cmplt(lo).any() || p.min(q).min(r).cmpgt(hi).any() {
-                    continue;
+                    return false;
                 }
                 let face = PackedFace::new(p, q, r);
-                if raycast_face(&face, pa, pb - pa).is_some_and(|(u, _)| u < 1.0) {
-                    hit = true;
-                    if let Some(k) = model.pieces.iter().position(|c| c.triangles.contains(&t)) {
-                        pieces[k] = true;
-                    }
+                raycast_face(&face, pa, pb - pa).is_some_and(|(u, _)| u < 1.0)
+            };
+            let mut hit = false;
+            for (on, piece) in pieces.iter_mut().zip(&model.pieces) {
+                if model.triangles[piece.triangles.clone()].iter().any(crosses) {
+                    (*on, hit) = (true, true);
                 }
             }
             blocked += hit as usize;
