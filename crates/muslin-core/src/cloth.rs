@@ -1228,6 +1228,156 @@ pub struct UntangleReport {
     /// Particles moved outward.
     pub moved_particles: usize,
     pub passes: usize,
+    /// Pieces moved off pieces they were placed on ([`separate`]).
+    pub separated_pieces: usize,
+}
+
+/// Distance a piece placed on another moves off it per pass of
+/// [`separate`] [m].
+pub const SEPARATION: f64 = 0.005;
+
+/// Least |cos| between the normals of two triangles [`separate`] takes as
+/// placed on one another (25°).
+const PARALLEL: f64 = 0.906;
+
+/// Pieces placed on one another (in one plane, as GarmentCode places the
+/// tiers of a tiered skirt or the two halves of a wrap front): where a
+/// particle of one piece lies within [`TOUCH_REACH`] thicknesses of a
+/// triangle of another piece facing the same way (normals within 25°) —
+/// for a particle on the piece's outline, over the triangle's inside, not
+/// on its edges up to rounding — the piece later in (layer, pattern) order
+/// moves by [`SEPARATION`] along its mean normal turned away from the
+/// nearest object (the outside), whole, so its shape and seams' lengths
+/// stay; repeated
+/// until no two pieces are that close (at most 10 passes). Which side of
+/// each other they start on is then given, not left to rounding: started
+/// within the thickness, the cloth stage took the tiers' sides from the
+/// first step's motion and held thousands of particles a step
+/// (docs/benchmarks.md). Pieces placed edge to edge stay, and so do pieces
+/// that cross (a triangle through one of the other's, at an angle): that is
+/// for the layers' [`untangle`].
+/// Returns the number of pieces moved.
+pub fn separate(model: &Model, cloth: &ClothCollision, x: &mut [DVec3]) -> usize {
+    let pieces = &model.pieces;
+    if pieces.len() < 2 {
+        return 0;
+    }
+    let mut piece_of = vec![0usize; model.triangles.len()];
+    for (k, p) in pieces.iter().enumerate() {
+        piece_of[p.triangles.clone()].fill(k);
+    }
+    // Outline particles: on an edge of one triangle only.
+    let mut sides: Vec<[u32; 2]> = (model.triangles.iter())
+        .flat_map(|t| (0..3).map(move |k| [t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]))
+        .collect();
+    sides.sort_unstable();
+    let mut outline = vec![false; x.len()];
+    for run in sides.chunk_by(|a, b| a == b) {
+        if run.len() == 1 {
+            for i in run[0] {
+                outline[i as usize] = true;
+            }
+        }
+    }
+    let reach = TOUCH_REACH * cloth.thickness;
+    let rank = |k: usize| (pieces[k].layer, k);
+    let mut moved = vec![false; pieces.len()];
+    for _ in 0..10 {
+        let boxes: Vec<Aabb> = model
+            .triangles
+            .iter()
+            .map(|t| Aabb::from_points(t.map(|i| x[i as usize])).inflated(reach))
+            .collect();
+        let mut refit = Refit::default();
+        cloth.bvh.refit(&boxes, None, None, &mut refit);
+        let (found, _) = cloth.bvh.pairs(&refit, &boxes, None, None, |t, u, out| {
+            let (pt, pu) = (piece_of[t as usize], piece_of[u as usize]);
+            if pt == pu {
+                return;
+            }
+            let (a, b) = (model.triangles[t as usize], model.triangles[u as usize]);
+            let normal = |tri: [u32; 3]| {
+                let [a, b, c] = tri.map(|j| x[j as usize]);
+                (b - a).cross(c - a).normalize_or_zero()
+            };
+            if normal(a).dot(normal(b)).abs() < PARALLEL {
+                return;
+            }
+            let over = |p: u32, tri: [u32; 3]| {
+                if tri.iter().any(|&j| cloth.related(p, j)) {
+                    return false;
+                }
+                let [a, b, c] = tri.map(|j| x[j as usize]);
+                let w = closest_on_triangle(x[p as usize], a, b, c);
+                (!outline[p as usize] || w.iter().all(|&w| w > 1e-6))
+                    && (a * w[0] + b * w[1] + c * w[2] - x[p as usize]).length() < reach
+            };
+            let (pa, pb) = (a.map(|j| x[j as usize]), b.map(|j| x[j as usize]));
+            let pair = if rank(pt) > rank(pu) {
+                [pt, pu]
+            } else {
+                [pu, pt]
+            };
+            // Crossing at an angle, not lying in one plane to rounding.
+            let off_plane = |p: &[DVec3; 3], q: &[DVec3; 3]| {
+                let n = (q[1] - q[0]).cross(q[2] - q[0]).normalize_or_zero();
+                p.iter().any(|&v| n.dot(v - q[0]).abs() > reach)
+            };
+            if triangles_intersect(pa, pb) && (off_plane(&pa, &pb) || off_plane(&pb, &pa)) {
+                out.push((pair, true));
+            } else if a.iter().any(|&p| over(p, b)) || b.iter().any(|&p| over(p, a)) {
+                out.push((pair, false));
+            }
+        });
+        let crossing: Vec<[usize; 2]> = (found.iter())
+            .filter(|(_, c)| *c)
+            .map(|(p, _)| *p)
+            .collect();
+        let mut later: Vec<usize> = (found.iter())
+            .filter(|(p, c)| !*c && !crossing.contains(p))
+            .map(|(p, _)| p[0])
+            .collect();
+        later.sort_unstable();
+        later.dedup();
+        if later.is_empty() {
+            break;
+        }
+        for &k in &later {
+            let piece = &pieces[k];
+            let tris = &model.triangles[piece.triangles.clone()];
+            let (mut normal, mut area, mut centre) = (DVec3::ZERO, 0.0, DVec3::ZERO);
+            for t in tris {
+                let [a, b, c] = t.map(|i| x[i as usize]);
+                let n = (b - a).cross(c - a);
+                normal += n;
+                area += n.length();
+                centre += n.length() * (a + b + c) / 3.0;
+            }
+            if area <= 0.0 {
+                continue;
+            }
+            centre /= area;
+            let nearest = (model.objects.iter())
+                .filter_map(|o| o.closest_within(centre, 1.0))
+                .min_by(|p, q| (*p - centre).length().total_cmp(&(*q - centre).length()));
+            let outward = nearest.map(|q| centre - q).unwrap_or(normal);
+            // A piece bent round the body has no one normal: it moves away
+            // from the body instead.
+            let mut dir = if normal.length() > 0.5 * area {
+                normal.normalize()
+            } else {
+                outward.normalize_or_zero()
+            };
+            if dir.dot(outward) < 0.0 {
+                dir = -dir;
+            }
+            for p in &mut x[piece.particles.clone()] {
+                *p += SEPARATION * dir;
+            }
+            moved[k] = true;
+        }
+    }
+    moved.iter().filter(|&&m| m).count()
 }
 
 /// The untangling pass over the initial placement: where a piece of a

@@ -511,9 +511,15 @@ impl ModelBuilder {
         }
         model.pushed_out = push_out_of_objects(&mut model);
         if let Some(cloth) = &model.self_collision {
+            let mut x = std::mem::take(&mut model.initial_positions);
+            let separated = crate::cloth::separate(&model, cloth, &mut x);
+            model.initial_positions = x;
             let (positions, report) = crate::cloth::untangle(&model, cloth);
             model.initial_positions = positions;
-            model.untangle = report;
+            model.untangle = UntangleReport {
+                separated_pieces: separated,
+                ..report
+            };
         }
         let x = &model.initial_positions;
         model.seams.start_gap = (model.seams.pairs.iter())

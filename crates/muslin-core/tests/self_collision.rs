@@ -339,6 +339,63 @@ fn layer_order_untangles_interpenetrating_pieces_at_the_start() {
 /// without them above (and with them, the two were seen through each
 /// other on the way: [`muslin_core::cloth::ClothCollision::band_tangled`]).
 #[test]
+fn pieces_placed_on_one_another_start_apart_the_later_outside() {
+    // Three sheets in one plane above a floor: the second overlaps half of
+    // the first, the third touches the first along an edge only; a fourth
+    // stands across the third. Within
+    // the thickness of each other the cloth stage would have to guess
+    // their sides; the second (later) moves off the first, away from the
+    // floor; the third and fourth, which lie on nothing, stay.
+    let y = 0.3;
+    let build = |self_collision: bool| {
+        let mut crossing = Piece::new("crossing", Contour::rectangle(0.2, 0.2), 0.02);
+        crossing.placement = Placement {
+            position: DVec3::new(-0.51, y - 0.1, 0.01),
+            rotation: DQuat::IDENTITY,
+        };
+        let mut builder = ModelBuilder::new(cotton())
+            .object("floor", shapes::plane(3.0, 3.0, DVec3::ZERO, DVec3::Y));
+        builder.pieces = vec![
+            flat("first", 0.4, 0.4, 0.02, DVec3::new(-0.2, y, 0.2)),
+            flat("second", 0.4, 0.4, 0.02, DVec3::new(0.0, y, 0.1)),
+            flat("beside", 0.4, 0.4, 0.02, DVec3::new(-0.6, y, 0.2)),
+            crossing,
+        ];
+        builder.self_collision = self_collision.then(SelfCollision::default);
+        builder.build().unwrap()
+    };
+    let model = build(true);
+    assert_eq!(model.untangle.separated_pieces, 1, "{:?}", model.untangle);
+    let heights = |k: usize| {
+        let x = &model.initial_positions;
+        let ys: Vec<f64> = model.pieces[k].particles.clone().map(|i| x[i].y).collect();
+        let (lo, hi) = ys
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+        (lo, hi)
+    };
+    let sep = muslin_core::cloth::SEPARATION;
+    for (k, want) in [(0, y), (1, y + sep), (2, y)] {
+        let (lo, hi) = heights(k);
+        assert!(
+            (lo - want).abs() < 1e-12 && (hi - want).abs() < 1e-12,
+            "piece {k} at {lo}..{hi} m, expected {want} m"
+        );
+    }
+    let standing = build(false);
+    let crossing = model.pieces[3].particles.clone();
+    assert!(crossing
+        .clone()
+        .all(|i| model.initial_positions[i] == standing.initial_positions[i]));
+    assert!(muslin_core::cloth::count_self_intersections(&model, &model.initial_positions) > 0);
+    // Without cloth against cloth the placement is the pattern's own.
+    let off = build(false);
+    assert!((off.pieces[..3].iter())
+        .flat_map(|p| p.particles.clone())
+        .all(|i| (off.initial_positions[i].y - y).abs() < 1e-12));
+}
+
+#[test]
 fn the_two_sides_of_an_open_seam_band_pass_through_each_other() {
     use muslin_core::assembly::{assemble_with, SeamChain};
     use muslin_core::pattern::{EdgeRef, Panel, Pattern};

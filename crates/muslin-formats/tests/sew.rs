@@ -7,12 +7,12 @@
 //! test short (the benchmark sews at 1 cm).
 
 use muslin_core::{Aabb, Simulation};
-use muslin_formats::scenes::{asset_path, load};
+use muslin_formats::scenes::{asset_path, load, BuiltScene};
 use muslin_formats::sew::{sew_scene, SewOptions};
 use muslin_formats::{read_pattern, LengthUnit};
 
-/// The garment's highest point when placed [m], and the run.
-fn sew(relative: &str, self_collision: bool) -> (f64, Simulation) {
+/// The pattern's scene on mean_all at 2 cm, as `muslin sew` makes it.
+fn scene(relative: &str, self_collision: bool) -> BuiltScene {
     let path = asset_path(relative).unwrap();
     let pattern = read_pattern(&path).unwrap();
     let (body, report) = load("bodies/mean_all.obj", LengthUnit::Metre).unwrap();
@@ -21,7 +21,12 @@ fn sew(relative: &str, self_collision: bool) -> (f64, Simulation) {
         self_collision: self_collision.then(Default::default),
         ..SewOptions::default()
     };
-    let scene = sew_scene(&pattern, &path, "body", body, Some(report), &options).unwrap();
+    sew_scene(&pattern, &path, "body", body, Some(report), &options).unwrap()
+}
+
+/// The garment's highest point when placed [m], and the run.
+fn sew(relative: &str, self_collision: bool) -> (f64, Simulation) {
+    let scene = scene(relative, self_collision);
     let mut sim = scene.simulation(scene.builder.build().unwrap());
     let placed = Aabb::from_points(sim.state.positions.iter().copied()).max.y;
     let settled = sim.run_until_settled(600, |_| {});
@@ -211,6 +216,27 @@ fn sewn_shirt_and_hoody_do_not_pass_through_themselves() {
     }
 }
 
+/// Regression: rand_3K71N2J4TJ's three skirt tiers, front and back, are
+/// placed in one plane, on one another. The cloth stage then met 1 004
+/// contacts in the first step, took each tier's side from its first
+/// motion, and held 9 000–18 000 particles a step from step 25: the sample
+/// ran for over 30 minutes at 2 cm. Moved apart at build (later tiers
+/// outside), the first steps have next to none.
+#[test]
+fn skirt_tiers_placed_on_one_another_start_apart() {
+    let scene = scene(&sample("rand_3K71N2J4TJ"), true);
+    let model = scene.builder.build().unwrap();
+    assert_eq!(model.untangle.separated_pieces, 4, "{:?}", model.untangle);
+    let mut sim = scene.simulation(model);
+    sim.run(3, |_| {});
+    let r = sim.report();
+    let cloth = r.self_collision.unwrap();
+    assert!(
+        cloth.contacts_max_step < 50 && cloth.held_particles == 0,
+        "{cloth:?}"
+    );
+}
+
 #[test]
 fn a_pattern_without_placement_is_refused_by_name() {
     use muslin_core::pattern::{Panel, Pattern};
@@ -295,16 +321,7 @@ fn a_pattern_with_stitches_but_no_placement_is_placed_round_the_body() {
 /// whose halves do worse than the whole step keeps the whole step.
 #[test]
 fn a_stiff_pull_on_a_sliver_particle_does_not_blow_the_first_step_up() {
-    let relative = sample("rand_2R4A43ANWV");
-    let path = asset_path(&relative).unwrap();
-    let pattern = read_pattern(&path).unwrap();
-    let (body, report) = load("bodies/mean_all.obj", LengthUnit::Metre).unwrap();
-    let options = SewOptions {
-        spacing: 0.02,
-        self_collision: None,
-        ..SewOptions::default()
-    };
-    let mut scene = sew_scene(&pattern, &path, "body", body, Some(report), &options).unwrap();
+    let mut scene = scene(&sample("rand_2R4A43ANWV"), false);
     scene.builder.sewing.pull_strain = 5.0;
     let mut sim = scene.simulation(scene.builder.build().unwrap());
     let lightest = sim.model.mass.iter().copied().fold(f64::INFINITY, f64::min);
