@@ -63,6 +63,7 @@ SUMMARY_COLUMNS = [
     "simulated_time_s",
     "settled",
     "penetrations",
+    "fallen_particles",  # below every object at the end: slid off or missed
     "max_strain",
     "seams",
     "seams_closed",
@@ -263,6 +264,7 @@ def _row(job: Job, report: Optional[Mapping[str, Any]]) -> Dict[str, Any]:
             simulated_time_s=report["simulated_time_s"],
             settled=report["settled"],
             penetrations=report["penetrations"],
+            fallen_particles=report["fallen_particles"],
             max_strain=report["max_strain"],
             seams=len(seams),
             seams_closed=sum(1 for s in seams if s["closed"]),

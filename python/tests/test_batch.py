@@ -26,7 +26,7 @@ from conftest import BODY_10K
 OPTIONS: Dict[str, Any] = dict(body=str(BODY_10K), spacing=0.04, max_time=0.5)
 #: What must be equal between two runs of the same job (timings may differ).
 SAME = ["name", "status", "error", "particles", "triangles", "steps", "settled", "penetrations",
-        "max_strain", "seams", "seams_closed", "max_seam_gap_m", "open_seams", "state_hash"]
+        "fallen_particles", "max_strain", "seams", "seams_closed", "max_seam_gap_m", "open_seams", "state_hash"]
 
 
 def results(out: Path) -> Dict[str, Dict[str, Any]]:

@@ -634,6 +634,7 @@ impl Simulation {
                 })
                 .collect(),
             penetrations: self.penetrations(),
+            fallen_particles: self.fallen_particles(),
             max_strain,
             mean_strain,
             settled: self.is_settled(),
@@ -683,6 +684,32 @@ impl Simulation {
                 }),
             fit: crate::fit::fit_report(&self.model, &self.state),
         }
+    }
+
+    /// Particles lower than every object's lowest point along gravity (see
+    /// [`RunReport::fallen_particles`]).
+    pub fn fallen_particles(&self) -> usize {
+        let down = self.model.gravity.normalize_or_zero();
+        if down == glam::DVec3::ZERO || self.model.objects.is_empty() {
+            return 0;
+        }
+        let lowest = (self.model.objects.iter())
+            .flat_map(|o| {
+                let [a, b] = [o.bounds.min, o.bounds.max];
+                (0..8).map(move |k| {
+                    let pick =
+                        |bit: usize, lo: f64, hi: f64| if k >> bit & 1 == 0 { lo } else { hi };
+                    down.dot(glam::DVec3::new(
+                        pick(0, a.x, b.x),
+                        pick(1, a.y, b.y),
+                        pick(2, a.z, b.z),
+                    ))
+                })
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        (self.state.positions.iter())
+            .filter(|&&x| down.dot(x) > lowest)
+            .count()
     }
 
     /// Intersecting cloth triangle pairs now (exact test; see
@@ -742,6 +769,10 @@ pub struct RunReport {
     pub faces: usize,
     pub objects: Vec<ObjectReport>,
     pub penetrations: usize,
+    /// Particles lower at the end than every object's lowest point (its
+    /// bounding box's, along gravity): cloth that slid off the objects or
+    /// missed them. 0 without objects or gravity.
+    pub fallen_particles: usize,
     pub max_strain: f64,
     pub mean_strain: f64,
     pub settled: bool,

@@ -437,6 +437,35 @@ fn a_two_to_one_gathered_seam_closes() {
     );
 }
 
+/// A cloth dropped beside a sphere falls past it and is counted as fallen
+/// (report.json `fallen_particles`: every particle below the sphere's
+/// lowest point); one dropped onto it drapes there and none is.
+#[test]
+fn cloth_that_misses_the_object_is_reported_fallen() {
+    let run = |x: f64| {
+        let mut p = Piece::new("cloth", Contour::rectangle(0.3, 0.3), 0.03);
+        // Horizontal, 10 cm over the sphere's top, centred at (x, 0).
+        p.placement = Placement {
+            position: DVec3::new(x - 0.15, 0.3, 0.15),
+            rotation: DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
+        };
+        let model = ModelBuilder::new(Fabric::default())
+            .piece(p)
+            .object("sphere", shapes::sphere_with_faces(0.2, 2000))
+            .build()
+            .unwrap();
+        let dt = model.stable_step_estimate();
+        let mut sim = Simulation::new(model, dt);
+        // 0.6 s: a free fall of 1.8 m.
+        sim.run((0.6 / dt) as u64, |_| {});
+        let r = sim.report();
+        (r.fallen_particles, r.particles)
+    };
+    assert_eq!(run(0.0).0, 0, "a cloth on the sphere counted as fallen");
+    let (fallen, all) = run(0.5);
+    assert_eq!(fallen, all, "a cloth that missed the sphere: {fallen} of {all} fallen");
+}
+
 /// A cloth placed through a sphere (as a pattern's own placement can cut
 /// into the body) starts outside it: the builder moves the particles inside
 /// out to the thickness, and none is inside after the drape.

@@ -95,6 +95,16 @@ pub fn run(args: &SewArgs, quiet: bool) -> Result<(), CliError> {
             &format!("warning: seams not closed: {}", open.join(", ")),
         );
     }
+    let r = &outcome.report;
+    if r.fallen_particles > 0 {
+        say(
+            quiet,
+            &format!(
+                "warning: {} of {} particles fell below the body: the garment slid off it",
+                r.fallen_particles, r.particles
+            ),
+        );
+    }
     say(quiet, &summary_line(&outcome));
     check_blow_up(&outcome)
 }
@@ -132,6 +142,8 @@ struct BatchRow {
     stages: std::collections::BTreeMap<String, f64>,
     settled: bool,
     penetrations: usize,
+    /// Particles that fell below the body (report.json `fallen_particles`).
+    fallen_particles: usize,
     seams: usize,
     open_seams: Vec<String>,
     blow_up: Option<String>,
@@ -213,6 +225,7 @@ fn batch(
                     stages: r.stages.clone(),
                     settled: r.settled,
                     penetrations: r.penetrations,
+                    fallen_particles: r.fallen_particles,
                     seams: r.seams.len(),
                     open_seams: open_seams(r),
                     blow_up: r
@@ -232,6 +245,7 @@ fn batch(
                 stages: Default::default(),
                 settled: false,
                 penetrations: 0,
+                fallen_particles: 0,
                 seams: 0,
                 open_seams: Vec::new(),
                 blow_up: None,
@@ -243,7 +257,7 @@ fn batch(
             &match &row.error {
                 Some(e) => format!("{stem}: error: {e}"),
                 None => format!(
-                    "{stem}: {} particles, {} steps ({:.2} s simulated) in {:.1} s, {}, {} penetrations, {}/{} seams open{}",
+                    "{stem}: {} particles, {} steps ({:.2} s simulated) in {:.1} s, {}, {} penetrations, {}/{} seams open{}{}",
                     row.particles,
                     row.steps,
                     row.simulated_time_s,
@@ -252,6 +266,10 @@ fn batch(
                     row.penetrations,
                     row.open_seams.len(),
                     row.seams,
+                    match row.fallen_particles {
+                        0 => String::new(),
+                        n => format!(", {n} particles fell below the body"),
+                    },
                     if row.blow_up.is_some() { ", BLEW UP" } else { "" }
                 ),
             },
