@@ -463,7 +463,10 @@ fn cloth_that_misses_the_object_is_reported_fallen() {
     };
     assert_eq!(run(0.0).0, 0, "a cloth on the sphere counted as fallen");
     let (fallen, all) = run(0.5);
-    assert_eq!(fallen, all, "a cloth that missed the sphere: {fallen} of {all} fallen");
+    assert_eq!(
+        fallen, all,
+        "a cloth that missed the sphere: {fallen} of {all} fallen"
+    );
 }
 
 /// A cloth placed through a sphere (as a pattern's own placement can cut
