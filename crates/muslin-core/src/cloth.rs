@@ -1232,6 +1232,22 @@ pub struct UntangleReport {
     pub separated_pieces: usize,
 }
 
+/// Each cloth triangle's piece (an index into `model.pieces`).
+fn triangle_pieces(model: &Model) -> Vec<usize> {
+    let mut piece_of = vec![0usize; model.triangles.len()];
+    for (k, p) in model.pieces.iter().enumerate() {
+        piece_of[p.triangles.clone()].fill(k);
+    }
+    piece_of
+}
+
+/// The nearest point to `p` of all the objects' faces within `radius` [m].
+fn nearest_object_point(model: &Model, p: DVec3, radius: f64) -> Option<DVec3> {
+    (model.objects.iter())
+        .filter_map(|o| o.closest_within(p, radius))
+        .min_by(|a, b| (*a - p).length().total_cmp(&(*b - p).length()))
+}
+
 /// Distance a piece placed on another moves off it per pass of
 /// [`separate`] [m].
 pub const SEPARATION: f64 = 0.005;
@@ -1262,10 +1278,7 @@ pub fn separate(model: &Model, cloth: &ClothCollision, x: &mut [DVec3]) -> usize
     if pieces.len() < 2 {
         return 0;
     }
-    let mut piece_of = vec![0usize; model.triangles.len()];
-    for (k, p) in pieces.iter().enumerate() {
-        piece_of[p.triangles.clone()].fill(k);
-    }
+    let piece_of = triangle_pieces(model);
     // Outline particles: on an edge of one triangle only.
     let mut sides: Vec<[u32; 2]> = (model.triangles.iter())
         .flat_map(|t| (0..3).map(move |k| [t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]))
@@ -1357,9 +1370,7 @@ pub fn separate(model: &Model, cloth: &ClothCollision, x: &mut [DVec3]) -> usize
                 continue;
             }
             centre /= area;
-            let nearest = (model.objects.iter())
-                .filter_map(|o| o.closest_within(centre, 1.0))
-                .min_by(|p, q| (*p - centre).length().total_cmp(&(*q - centre).length()));
+            let nearest = nearest_object_point(model, centre, 1.0);
             let outward = nearest.map(|q| centre - q).unwrap_or(normal);
             // A piece bent round the body has no one normal: it moves away
             // from the body instead.
@@ -1393,10 +1404,7 @@ pub fn untangle(model: &Model, cloth: &ClothCollision) -> (Vec<DVec3>, UntangleR
     if layers.iter().all(|&l| l == layers[0]) {
         return (x, report);
     }
-    let mut piece_of = vec![0usize; model.triangles.len()];
-    for (k, p) in model.pieces.iter().enumerate() {
-        piece_of[p.triangles.clone()].fill(k);
-    }
+    let piece_of = triangle_pieces(model);
     let mut moved = vec![false; x.len()];
     let h = cloth.thickness;
     for pass in 0..=20 {
@@ -1421,12 +1429,7 @@ pub fn untangle(model: &Model, cloth: &ClothCollision) -> (Vec<DVec3>, UntangleR
             let [a, b, c] = model.triangles[low as usize].map(|i| x[i as usize]);
             let mut n = (b - a).cross(c - a).normalize_or_zero();
             let centre = (a + b + c) / 3.0;
-            let nearest = model
-                .objects
-                .iter()
-                .filter_map(|o| o.closest_within(centre, 0.5))
-                .min_by(|p, q| (*p - centre).length().total_cmp(&(*q - centre).length()));
-            if let Some(q) = nearest {
+            if let Some(q) = nearest_object_point(model, centre, 0.5) {
                 if n.dot(centre - q) < 0.0 {
                     n = -n;
                 }

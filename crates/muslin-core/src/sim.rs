@@ -693,19 +693,10 @@ impl Simulation {
         if down == glam::DVec3::ZERO || self.model.objects.is_empty() {
             return 0;
         }
+        // A box's lowest point along `down`: its centre's, plus the half
+        // size along each axis that `down` has a part on.
         let lowest = (self.model.objects.iter())
-            .flat_map(|o| {
-                let [a, b] = [o.bounds.min, o.bounds.max];
-                (0..8).map(move |k| {
-                    let pick =
-                        |bit: usize, lo: f64, hi: f64| if k >> bit & 1 == 0 { lo } else { hi };
-                    down.dot(glam::DVec3::new(
-                        pick(0, a.x, b.x),
-                        pick(1, a.y, b.y),
-                        pick(2, a.z, b.z),
-                    ))
-                })
-            })
+            .map(|o| down.dot(o.bounds.center()) + down.abs().dot(0.5 * o.bounds.size()))
             .fold(f64::NEG_INFINITY, f64::max);
         (self.state.positions.iter())
             .filter(|&&x| down.dot(x) > lowest)

@@ -330,14 +330,9 @@ fn layer_order_untangles_interpenetrating_pieces_at_the_start() {
     }
 }
 
-/// Seam bands: the two pieces of a seam that is still open pass through
-/// each other within two rings of its line, and are kept apart without the
-/// bands. A panel whose seam edge lies 1 cm over the other panel, 6 cm in
-/// from that one's seam edge (both bands, 4 cm wide, overlap), moves down
-/// through it at 0.3 m/s, weightless and with the seam's pull switched
-/// off: with the bands its overlapping edge ends below the other panel,
-/// without them above (and with them, the two were seen through each
-/// other on the way: [`muslin_core::cloth::ClothCollision::band_tangled`]).
+/// Pieces placed on one another (in one plane, within the thickness) are
+/// moved apart at build: the later one 5 mm outward, whole; pieces placed
+/// edge to edge, or crossing at an angle, stay where they were placed.
 #[test]
 fn pieces_placed_on_one_another_start_apart_the_later_outside() {
     // Three sheets in one plane above a floor: the second overlaps half of
@@ -382,19 +377,26 @@ fn pieces_placed_on_one_another_start_apart_the_later_outside() {
             "piece {k} at {lo}..{hi} m, expected {want} m"
         );
     }
-    let standing = build(false);
+    // Without cloth against cloth the placement is the pattern's own.
+    let off = build(false);
     let crossing = model.pieces[3].particles.clone();
     assert!(crossing
         .clone()
-        .all(|i| model.initial_positions[i] == standing.initial_positions[i]));
+        .all(|i| model.initial_positions[i] == off.initial_positions[i]));
     assert!(muslin_core::cloth::count_self_intersections(&model, &model.initial_positions) > 0);
-    // Without cloth against cloth the placement is the pattern's own.
-    let off = build(false);
     assert!((off.pieces[..3].iter())
         .flat_map(|p| p.particles.clone())
         .all(|i| (off.initial_positions[i].y - y).abs() < 1e-12));
 }
 
+/// Seam bands: the two pieces of a seam that is still open pass through
+/// each other within two rings of its line, and are kept apart without the
+/// bands. A panel whose seam edge lies 1 cm over the other panel, 6 cm in
+/// from that one's seam edge (both bands, 4 cm wide, overlap), moves down
+/// through it at 0.3 m/s, weightless and with the seam's pull switched
+/// off: with the bands its overlapping edge ends below the other panel,
+/// without them above (and with them, the two were seen through each
+/// other on the way: [`muslin_core::cloth::ClothCollision::band_tangled`]).
 #[test]
 fn the_two_sides_of_an_open_seam_band_pass_through_each_other() {
     use muslin_core::assembly::{assemble_with, SeamChain};
